@@ -1,0 +1,16 @@
+//! `twin`: a physics-based digital twin of the SP-100D 3-RRPS motion rig that verifies
+//! rocket inertial sensors (NCTU thesis, 2013; see `../shared/thesis/DIGEST.md`).
+//!
+//! The pipeline, one module per stage as it is built:
+//! - [`model`]: the immutable rig model read from a URDF (geometry, inertias, limits,
+//!   loop closures);
+//! - [`kinematics`]: inverse kinematics (eqs. 2.6, 2.7), the velocity Jacobian
+//!   (eq. 2.10) and Newton–Raphson forward kinematics;
+//! - [`calibrate`]: least-squares fit of the rig's geometry to reference IK cases;
+//! - [`regress`]: the thesis regressions, figure by figure.
+#![warn(missing_docs)]
+
+pub mod calibrate;
+pub mod kinematics;
+pub mod model;
+pub mod regress;

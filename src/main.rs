@@ -1,0 +1,308 @@
+//! `twin`: the command line of the SP-100D digital twin. See README.md.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use nalgebra::Vector6;
+use serde_json::json;
+
+use twin::calibrate;
+use twin::kinematics::{self, MAX_CONDITION_NUMBER};
+use twin::model::RigModel;
+use twin::regress;
+
+#[derive(Parser)]
+#[command(
+    name = "twin",
+    version,
+    about = "Digital twin of the SP-100D 3-RRPS IMU test rig"
+)]
+struct Cli {
+    /// Rig model (URDF with twin's loop-closure extension).
+    #[arg(long, global = true, default_value = "models/sp100d.urdf")]
+    model: PathBuf,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Inverse kinematics of one pose (eqs. 2.6, 2.7).
+    Ik {
+        /// Pose change from home: "PX,PY,PZ,ROLL,PITCH,YAW" in mm and degrees (PZ = 0 is home height).
+        #[arg(long, allow_hyphen_values = true)]
+        pose: String,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Forward kinematics (Newton–Raphson from home) of joint changes.
+    Fk {
+        /// Joint changes from home: "DL1,DL2,DL3,DTH1,DTH2,DTH3" in mm and degrees.
+        #[arg(long, allow_hyphen_values = true)]
+        joints: String,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit the rig's radial offset R − r and home height h to reference IK cases.
+    Calibrate {
+        /// Case table (TOML), e.g. assets/thesis/ik_cases.toml.
+        cases: PathBuf,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run every thesis regression; exits non-zero if any check fails.
+    Regress {
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Parses "a,b,c,d,e,f" into six finite numbers; `flag` and `names` word the errors.
+fn parse_six(flag: &str, names: &str, text: &str) -> Result<[f64; 6]> {
+    let items: Vec<&str> = text.split(',').map(str::trim).collect();
+    if items.len() != 6 {
+        bail!(
+            "{flag} \"{text}\": expected 6 comma-separated numbers ({names}), got {}",
+            items.len()
+        );
+    }
+    let mut out = [0.0; 6];
+    for (k, item) in items.iter().enumerate() {
+        out[k] = match item.parse::<f64>() {
+            Ok(v) if v.is_finite() => v,
+            _ => bail!(
+                "{flag} \"{text}\": item {} \"{item}\" is not a finite number",
+                k + 1
+            ),
+        };
+    }
+    Ok(out)
+}
+
+/// mm and degrees → m and radians.
+fn si(v: [f64; 6]) -> Vector6<f64> {
+    Vector6::new(
+        v[0] * 1e-3,
+        v[1] * 1e-3,
+        v[2] * 1e-3,
+        v[3].to_radians(),
+        v[4].to_radians(),
+        v[5].to_radians(),
+    )
+}
+
+fn load_model(path: &Path) -> Result<RigModel> {
+    Ok(RigModel::load(path)?)
+}
+
+fn ik(model: &RigModel, pose_text: &str, as_json: bool) -> Result<()> {
+    let g = &model.geometry;
+    let change = si(parse_six(
+        "--pose",
+        "PX,PY,PZ mm, ROLL,PITCH,YAW deg",
+        pose_text,
+    )?);
+    let pose = g.home.offset_by(&change);
+    let home = kinematics::inverse(g, &g.home);
+    let q = kinematics::inverse(g, &pose);
+    let condition_number = kinematics::condition_number(g, &kinematics::jacobian(g, &pose));
+    if condition_number > MAX_CONDITION_NUMBER {
+        bail!(
+            "pose {pose_text} is singular: Jacobian condition number {condition_number:.3e} exceeds {MAX_CONDITION_NUMBER:.1e}"
+        );
+    }
+    kinematics::check_limits(model, &q)
+        .with_context(|| format!("pose {pose_text} is unreachable"))?;
+    let length_change_mm: Vec<f64> = (0..3)
+        .map(|i| (q.leg_length_m[i] - home.leg_length_m[i]) * 1e3)
+        .collect();
+    let theta_deg: Vec<f64> = q.theta_rad.iter().map(|t| t.to_degrees()).collect();
+    let theta_change_deg: Vec<f64> = (0..3)
+        .map(|i| (q.theta_rad[i] - home.theta_rad[i]).to_degrees())
+        .collect();
+    let passive_deg: Vec<f64> = q.passive_rad.iter().map(|t| t.to_degrees()).collect();
+    if as_json {
+        let out = json!({
+            "pose_change_mm_deg": pose_text.split(',').map(|s| s.trim().parse::<f64>().unwrap_or(f64::NAN)).collect::<Vec<_>>(),
+            "leg_length_m": q.leg_length_m,
+            "leg_length_change_mm": length_change_mm,
+            "theta_deg": theta_deg,
+            "theta_change_deg": theta_change_deg,
+            "passive_deg": passive_deg,
+            "condition_number": condition_number,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "pose change from home: {pose_text} (mm, deg); Jacobian condition number {condition_number:.2}"
+        );
+        println!(
+            "{:<5} {:>14} {:>14} {:>12} {:>14}",
+            "leg", "length (m)", "Δlength (mm)", "θ (deg)", "passive (deg)"
+        );
+        for i in 0..3 {
+            println!(
+                "{:<5} {:>14.6} {:>+14.3} {:>+12.4} {:>+14.4}",
+                i + 1,
+                q.leg_length_m[i],
+                length_change_mm[i],
+                theta_deg[i],
+                passive_deg[i]
+            );
+        }
+    }
+    Ok(())
+}
+
+fn fk(model: &RigModel, joints_text: &str, as_json: bool) -> Result<()> {
+    let g = &model.geometry;
+    let change = si(parse_six(
+        "--joints",
+        "DL1,DL2,DL3 mm, DTH1,DTH2,DTH3 deg",
+        joints_text,
+    )?);
+    let target = kinematics::inverse(g, &g.home).q() + change;
+    let solution = kinematics::forward(g, &target, &g.home)
+        .with_context(|| format!("joints {joints_text}"))?;
+    let q = kinematics::inverse(g, &solution.pose);
+    kinematics::check_limits(model, &q)
+        .with_context(|| format!("joints {joints_text} are unreachable"))?;
+    let x = solution.pose.to_vector() - g.home.to_vector();
+    let pose = [
+        x[0] * 1e3,
+        x[1] * 1e3,
+        x[2] * 1e3,
+        x[3].to_degrees(),
+        x[4].to_degrees(),
+        x[5].to_degrees(),
+    ];
+    if as_json {
+        let out = json!({ "pose": pose, "residual": solution.residual, "iterations": solution.iterations });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!("pose change from home (PX, PY, PZ mm; ROLL, PITCH, YAW deg):");
+        println!(
+            "{:+.4}, {:+.4}, {:+.4}, {:+.5}, {:+.5}, {:+.5}",
+            pose[0], pose[1], pose[2], pose[3], pose[4], pose[5]
+        );
+        println!(
+            "joint residual {:.2e} after {} Newton iterations",
+            solution.residual, solution.iterations
+        );
+    }
+    Ok(())
+}
+
+fn calibrate_cmd(model: &RigModel, cases_path: &Path, as_json: bool) -> Result<()> {
+    let cases = calibrate::read_cases(cases_path)?;
+    let c = calibrate::calibrate(&model.geometry, &cases)
+        .with_context(|| format!("calibrating to {}", cases_path.display()))?;
+    if as_json {
+        let residuals: Vec<_> = c
+            .residuals
+            .iter()
+            .map(|r| {
+                json!({
+                    "case": r.case, "figure": r.figure, "quantity": r.quantity.symbol(), "unit": r.quantity.unit(),
+                    "published": r.published.text, "fitted": r.fitted, "residual_half_units": r.normalized, "rejected": r.rejected,
+                })
+            })
+            .collect();
+        let out = json!({
+            "base_radius_m": c.base_radius_m,
+            "radial_offset_m": c.radial_offset_m,
+            "top_radius_m": c.base_radius_m - c.radial_offset_m,
+            "home_height_m": c.home_height_m,
+            "residuals": residuals,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "calibrated to {} ({} cases)",
+        cases_path.display(),
+        cases.len()
+    );
+    println!("  base radius R (kept)    {:.6} m", c.base_radius_m);
+    println!(
+        "  radial offset R − r     {:.6} m  (top radius r = {:.6} m)",
+        c.radial_offset_m,
+        c.base_radius_m - c.radial_offset_m
+    );
+    println!("  home height h           {:.6} m", c.home_height_m);
+    println!();
+    println!(
+        "{:<8} {:<12} {:<8} {:>10} {:>12} {:>12}  {}",
+        "case", "figure", "value", "published", "fitted", "half-units", ""
+    );
+    for r in &c.residuals {
+        println!(
+            "{:<8} {:<12} {:<8} {:>10} {:>12.4} {:>+12.2}  {}",
+            r.case,
+            r.figure,
+            format!("{} ({})", r.quantity.symbol(), r.quantity.unit()),
+            r.published.text,
+            r.fitted,
+            r.normalized,
+            if r.rejected {
+                "rejected: inconsistent with the others"
+            } else {
+                ""
+            }
+        );
+    }
+    Ok(())
+}
+
+fn regress_cmd(model: &RigModel, as_json: bool) -> Result<bool> {
+    let rows = regress::chapter2(model)?;
+    if as_json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!(
+            "{:<14} {:<42} {:>16} {:>18} {:>28}  verdict",
+            "figure", "quantity", "thesis", "twin", "deviation"
+        );
+        for r in &rows {
+            let verdict = match r.verdict {
+                regress::Verdict::Pass => "pass".to_string(),
+                regress::Verdict::DocumentedDeviation => {
+                    format!("documented deviation: {}", r.reason)
+                }
+                regress::Verdict::Fail => format!("FAIL: {}", r.reason),
+            };
+            println!(
+                "{:<14} {:<42} {:>16} {:>18} {:>28}  {verdict}",
+                r.figure, r.quantity, r.thesis, r.twin, r.deviation
+            );
+        }
+    }
+    Ok(regress::all_pass(&rows))
+}
+
+fn run(cli: Cli) -> Result<bool> {
+    let model = load_model(&cli.model)?;
+    match cli.command {
+        Command::Ik { pose, json } => ik(&model, &pose, json).map(|_| true),
+        Command::Fk { joints, json } => fk(&model, &joints, json).map(|_| true),
+        Command::Calibrate { cases, json } => calibrate_cmd(&model, &cases, json).map(|_| true),
+        Command::Regress { json } => regress_cmd(&model, json),
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

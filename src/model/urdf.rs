@@ -1,0 +1,739 @@
+//! URDF → [`RigModel`]: urdf-rs reads the standard elements, one roxmltree pass reads
+//! the `<twin:ball_constraint>` extension and gives every error its line number.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+
+use super::{
+    BallClosure, Geometry, Joint, JointKind, JointLimit, LegJoints, Link, ModelError, RigModel,
+};
+use crate::kinematics::Pose;
+
+/// XML namespace of `twin`'s URDF extension elements.
+pub const TWIN_URDF_NS: &str = "urn:twin:urdf";
+
+/// Points closer than this coincide (m): closures, axis intersections.
+const COINCIDENT_M: f64 = 1e-6;
+
+pub(super) fn load(path: &Path) -> Result<RigModel, ModelError> {
+    let source_name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|error| ModelError::Io {
+        source_name: source_name.clone(),
+        error,
+    })?;
+    parse(&text, &source_name)
+}
+
+/// Where errors point: the file and its XML tree.
+struct Source<'a> {
+    name: &'a str,
+    doc: roxmltree::Document<'a>,
+}
+
+impl Source<'_> {
+    /// Line of `<tag name="name">`, 0 when absent.
+    fn line_of(&self, tag: &str, name: &str) -> u32 {
+        self.doc
+            .descendants()
+            .find(|n| n.tag_name().name() == tag && n.attribute("name") == Some(name))
+            .map_or(0, |n| self.doc.text_pos_at(n.range().start).row)
+    }
+
+    fn invalid(&self, tag: &str, name: &str, reason: impl Into<String>) -> ModelError {
+        ModelError::Invalid {
+            source_name: self.name.to_string(),
+            line: self.line_of(tag, name),
+            element: format!("{tag} `{name}`"),
+            reason: reason.into(),
+        }
+    }
+
+    fn invalid_at(
+        &self,
+        node: roxmltree::Node,
+        element: String,
+        reason: impl Into<String>,
+    ) -> ModelError {
+        ModelError::Invalid {
+            source_name: self.name.to_string(),
+            line: self.doc.text_pos_at(node.range().start).row,
+            element,
+            reason: reason.into(),
+        }
+    }
+
+    /// Refuses a NaN or infinite number in `field` of `<tag name>`.
+    fn finite(&self, tag: &str, name: &str, field: &str, values: &[f64]) -> Result<(), ModelError> {
+        match values.iter().find(|v| !v.is_finite()) {
+            Some(v) => Err(self.invalid(
+                tag,
+                name,
+                format!("{field} has the non-finite value {v}; expected a finite number"),
+            )),
+            None => Ok(()),
+        }
+    }
+}
+
+fn isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
+    let [x, y, z] = pose.xyz.0;
+    let [roll, pitch, yaw] = pose.rpy.0;
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+    )
+}
+
+fn geometry_numbers(geometry: &urdf_rs::Geometry) -> Vec<f64> {
+    match geometry {
+        urdf_rs::Geometry::Box { size } => size.0.to_vec(),
+        urdf_rs::Geometry::Cylinder { radius, length }
+        | urdf_rs::Geometry::Capsule { radius, length } => {
+            vec![*radius, *length]
+        }
+        urdf_rs::Geometry::Sphere { radius } => vec![*radius],
+        urdf_rs::Geometry::Mesh { scale, .. } => scale.map(|s| s.0.to_vec()).unwrap_or_default(),
+    }
+}
+
+fn link(src: &Source, l: &urdf_rs::Link) -> Result<Link, ModelError> {
+    let i = &l.inertial.inertia;
+    let origin = &l.inertial.origin;
+    src.finite(
+        "link",
+        &l.name,
+        "inertial origin",
+        &[origin.xyz.0, origin.rpy.0].concat(),
+    )?;
+    src.finite("link", &l.name, "mass", &[l.inertial.mass.value])?;
+    src.finite(
+        "link",
+        &l.name,
+        "inertia",
+        &[i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz],
+    )?;
+    for v in &l.visual {
+        src.finite(
+            "link",
+            &l.name,
+            "visual origin",
+            &[v.origin.xyz.0, v.origin.rpy.0].concat(),
+        )?;
+        src.finite(
+            "link",
+            &l.name,
+            "visual geometry",
+            &geometry_numbers(&v.geometry),
+        )?;
+    }
+    let mass_kg = l.inertial.mass.value;
+    if mass_kg < 0.0 {
+        return Err(src.invalid(
+            "link",
+            &l.name,
+            format!("mass is {mass_kg} kg; expected ≥ 0"),
+        ));
+    }
+    let inertia = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
+    if mass_kg > 0.0 {
+        // A physical inertia tensor: positive definite, principal moments obeying the
+        // triangle inequality.
+        let moments = inertia.symmetric_eigenvalues();
+        let (a, b, c) = (moments[0], moments[1], moments[2]);
+        if a.min(b).min(c) <= 0.0 || a > b + c + 1e-12 || b > a + c + 1e-12 || c > a + b + 1e-12 {
+            return Err(src.invalid(
+                "link",
+                &l.name,
+                format!("inertia has principal moments {a:.4e}, {b:.4e}, {c:.4e} kg·m²; expected positive values each at most the sum of the other two"),
+            ));
+        }
+    }
+    Ok(Link {
+        name: l.name.clone(),
+        mass_kg,
+        link_from_inertial: isometry(origin),
+        inertia_kg_m2: inertia,
+        visuals: l.visual.clone(),
+    })
+}
+
+fn joint(
+    src: &Source,
+    j: &urdf_rs::Joint,
+    link_index: &HashMap<&str, usize>,
+) -> Result<Joint, ModelError> {
+    let o = &j.origin;
+    src.finite("joint", &j.name, "origin", &[o.xyz.0, o.rpy.0].concat())?;
+    src.finite("joint", &j.name, "axis", &j.axis.xyz.0)?;
+    let kind = match j.joint_type {
+        urdf_rs::JointType::Revolute => JointKind::Revolute,
+        urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+        urdf_rs::JointType::Fixed => JointKind::Fixed,
+        ref other => {
+            return Err(src.invalid(
+                "joint",
+                &j.name,
+                format!("type {other:?} is not supported; expected revolute, prismatic or fixed"),
+            ));
+        }
+    };
+    let find = |role: &str, name: &str| {
+        link_index.get(name).copied().ok_or_else(|| {
+            src.invalid(
+                "joint",
+                &j.name,
+                format!("{role} link `{name}` does not exist"),
+            )
+        })
+    };
+    let (parent, child) = (
+        find("parent", &j.parent.link)?,
+        find("child", &j.child.link)?,
+    );
+    let axis = Unit::try_new(Vector3::from(j.axis.xyz.0), 1e-9).ok_or_else(|| {
+        src.invalid(
+            "joint",
+            &j.name,
+            "axis is the zero vector; expected a direction",
+        )
+    })?;
+    let limit = if kind == JointKind::Fixed {
+        None
+    } else {
+        let has_limit = src.doc.descendants().any(|n| {
+            n.has_tag_name("joint")
+                && n.attribute("name") == Some(j.name.as_str())
+                && n.children().any(|c| c.has_tag_name("limit"))
+        });
+        if !has_limit {
+            return Err(src.invalid(
+                "joint",
+                &j.name,
+                "has no <limit>; expected lower, upper, effort and velocity",
+            ));
+        }
+        let l = &j.limit;
+        src.finite(
+            "joint",
+            &j.name,
+            "limit",
+            &[l.lower, l.upper, l.effort, l.velocity],
+        )?;
+        if !(l.lower <= 0.0 && 0.0 <= l.upper) {
+            return Err(src.invalid(
+                "joint",
+                &j.name,
+                format!(
+                    "limit [{}, {}] does not contain the home position 0",
+                    l.lower, l.upper
+                ),
+            ));
+        }
+        if l.effort < 0.0 || l.velocity <= 0.0 {
+            return Err(src.invalid(
+                "joint",
+                &j.name,
+                format!(
+                    "limit effort {} must be ≥ 0 (0 for a passive joint) and velocity {} > 0",
+                    l.effort, l.velocity
+                ),
+            ));
+        }
+        Some(JointLimit {
+            joint: j.name.clone(),
+            lower: l.lower,
+            upper: l.upper,
+            effort: l.effort,
+            velocity: l.velocity,
+        })
+    };
+    Ok(Joint {
+        name: j.name.clone(),
+        kind,
+        parent,
+        child,
+        parent_from_joint: isometry(o),
+        axis,
+        limit,
+    })
+}
+
+/// Orders links and joints breadth-first from the single root, refusing forests and
+/// links with two parents.
+fn order_tree(
+    src: &Source,
+    links: Vec<Link>,
+    joints: Vec<Joint>,
+) -> Result<(Vec<Link>, Vec<Joint>), ModelError> {
+    let mut parent_joint: Vec<Option<usize>> = vec![None; links.len()];
+    for (k, j) in joints.iter().enumerate() {
+        if let Some(other) = parent_joint[j.child] {
+            return Err(src.invalid(
+                "joint",
+                &j.name,
+                format!("link `{}` already has parent joint `{}`; URDF is a tree (declare loops with <twin:ball_constraint>)", links[j.child].name, joints[other].name),
+            ));
+        }
+        parent_joint[j.child] = Some(k);
+    }
+    let roots: Vec<usize> = (0..links.len())
+        .filter(|&l| parent_joint[l].is_none())
+        .collect();
+    let root = match roots.as_slice() {
+        [root] => *root,
+        _ => {
+            let names: Vec<&str> = roots.iter().map(|&r| links[r].name.as_str()).collect();
+            return Err(ModelError::Invalid {
+                source_name: src.name.to_string(),
+                line: src
+                    .doc
+                    .text_pos_at(src.doc.root_element().range().start)
+                    .row,
+                element: "robot".into(),
+                reason: format!(
+                    "expected one root link (the base), found {}: {names:?}",
+                    names.len()
+                ),
+            });
+        }
+    };
+    let mut link_order = vec![root];
+    let mut joint_order = Vec::new();
+    let mut k = 0;
+    while k < link_order.len() {
+        let parent = link_order[k];
+        for (ji, j) in joints.iter().enumerate() {
+            if j.parent == parent {
+                joint_order.push(ji);
+                link_order.push(j.child);
+            }
+        }
+        k += 1;
+    }
+    if link_order.len() != links.len() {
+        let lost = (0..links.len())
+            .find(|l| !link_order.contains(l))
+            .unwrap_or(0);
+        return Err(src.invalid(
+            "link",
+            &links[lost].name,
+            "is not reachable from the base (a loop in the tree?)",
+        ));
+    }
+    let mut new_index = vec![0; links.len()];
+    for (new, &old) in link_order.iter().enumerate() {
+        new_index[old] = new;
+    }
+    let joints = joint_order
+        .iter()
+        .map(|&ji| {
+            let mut j = joints[ji].clone();
+            j.parent = new_index[j.parent];
+            j.child = new_index[j.child];
+            j
+        })
+        .collect();
+    let mut slots: Vec<Option<Link>> = links.into_iter().map(Some).collect();
+    let links = link_order
+        .iter()
+        .map(|&old| slots[old].take().expect("each link once"))
+        .collect();
+    Ok((links, joints))
+}
+
+/// The parsed `<twin:ball_constraint>` before it is matched to a leg.
+struct DeclaredClosure<'a> {
+    node: roxmltree::Node<'a, 'a>,
+    name: String,
+    body_a: (String, Vector3<f64>),
+    body_b: (String, Vector3<f64>),
+}
+
+fn declared_closures<'a>(src: &'a Source<'a>) -> Result<Vec<DeclaredClosure<'a>>, ModelError> {
+    let mut out = Vec::new();
+    for node in src
+        .doc
+        .descendants()
+        .filter(|n| n.has_tag_name((TWIN_URDF_NS, "ball_constraint")))
+    {
+        let name = node.attribute("name").unwrap_or("").to_string();
+        let element = format!("twin:ball_constraint `{name}`");
+        let body = |tag: &str| -> Result<(String, Vector3<f64>), ModelError> {
+            let b = node
+                .children()
+                .find(|c| c.has_tag_name((TWIN_URDF_NS, tag)))
+                .ok_or_else(|| {
+                    src.invalid_at(
+                        node,
+                        element.clone(),
+                        format!("has no <twin:{tag} link=\"…\" xyz=\"…\"/>"),
+                    )
+                })?;
+            let link = b.attribute("link").ok_or_else(|| {
+                src.invalid_at(
+                    b,
+                    element.clone(),
+                    format!("<twin:{tag}> has no link attribute"),
+                )
+            })?;
+            let xyz_text = b.attribute("xyz").unwrap_or("0 0 0");
+            let xyz: Vec<f64> = xyz_text
+                .split_whitespace()
+                .map(|s| s.parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| {
+                    src.invalid_at(
+                        b,
+                        element.clone(),
+                        format!("<twin:{tag}> xyz=\"{xyz_text}\" is not three numbers"),
+                    )
+                })?;
+            match xyz.as_slice() {
+                [x, y, z] if xyz.iter().all(|v| v.is_finite()) => {
+                    Ok((link.to_string(), Vector3::new(*x, *y, *z)))
+                }
+                _ => Err(src.invalid_at(
+                    b,
+                    element.clone(),
+                    format!("<twin:{tag}> xyz=\"{xyz_text}\" must be three finite numbers"),
+                )),
+            }
+        };
+        out.push(DeclaredClosure {
+            node,
+            name: name.clone(),
+            body_a: body("body_a")?,
+            body_b: body("body_b")?,
+        });
+    }
+    Ok(out)
+}
+
+pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelError> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| {
+        let pos = e.pos();
+        ModelError::Xml {
+            source_name: source_name.to_string(),
+            line: pos.row,
+            column: pos.col,
+            message: e.to_string(),
+        }
+    })?;
+    let src = Source {
+        name: source_name,
+        doc,
+    };
+    let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf {
+        source_name: source_name.to_string(),
+        message: e.to_string(),
+    })?;
+
+    let mut link_index = HashMap::new();
+    let mut links = Vec::new();
+    for l in &robot.links {
+        if link_index.insert(l.name.as_str(), links.len()).is_some() {
+            return Err(src.invalid("link", &l.name, "is declared twice"));
+        }
+        links.push(link(&src, l)?);
+    }
+    let mut joint_names = HashMap::new();
+    let mut joints = Vec::new();
+    for j in &robot.joints {
+        if joint_names.insert(j.name.as_str(), ()).is_some() {
+            return Err(src.invalid("joint", &j.name, "is declared twice"));
+        }
+        joints.push(joint(&src, j, &link_index)?);
+    }
+    let (links, joints) = order_tree(&src, links, joints)?;
+
+    // Home configuration: every joint at zero.
+    let mut world_from_link = vec![Isometry3::identity(); links.len()];
+    let mut world_from_joint = vec![Isometry3::identity(); joints.len()];
+    for (k, j) in joints.iter().enumerate() {
+        world_from_joint[k] = world_from_link[j.parent] * j.parent_from_joint;
+        world_from_link[j.child] = world_from_joint[k];
+    }
+    let world_axis =
+        |k: usize| Unit::new_normalize(world_from_joint[k].rotation * joints[k].axis.into_inner());
+    let world_origin = |k: usize| world_from_joint[k].translation.vector;
+    let children = |link: usize| {
+        joints
+            .iter()
+            .enumerate()
+            .filter(move |(_, j)| j.parent == link)
+            .map(|(k, _)| k)
+    };
+    let single_child = |link: usize, kind: JointKind, role: &str| -> Result<usize, ModelError> {
+        let found: Vec<usize> = children(link).collect();
+        match found.as_slice() {
+            [k] if joints[*k].kind == kind => Ok(*k),
+            _ => Err(src.invalid(
+                "link",
+                &links[link].name,
+                format!(
+                    "expected exactly one child joint, the leg's {role} ({kind:?}); found {}",
+                    found.len()
+                ),
+            )),
+        }
+    };
+
+    // Legs: the base's three revolute children, ordered by name.
+    let mut actives: Vec<usize> = children(0).collect();
+    actives.sort_by(|&a, &b| joints[a].name.cmp(&joints[b].name));
+    if actives.len() != 3
+        || actives
+            .iter()
+            .any(|&k| joints[k].kind != JointKind::Revolute)
+    {
+        return Err(src.invalid("link", &links[0].name, format!("the base must carry three revolute joints (the legs' active revolutes); found {} joints", actives.len())));
+    }
+    struct LegTree {
+        active: usize,
+        passive: usize,
+        prismatic: usize,
+        rod: usize,
+    }
+    let mut leg_trees = Vec::new();
+    for &active in &actives {
+        let passive = single_child(
+            joints[active].child,
+            JointKind::Revolute,
+            "passive revolute",
+        )?;
+        let prismatic = single_child(
+            joints[passive].child,
+            JointKind::Prismatic,
+            "prismatic joint",
+        )?;
+        leg_trees.push(LegTree {
+            active,
+            passive,
+            prismatic,
+            rod: joints[prismatic].child,
+        });
+    }
+
+    // The tree leg: its rod carries the plate through three revolutes meeting in a point.
+    let tree_legs: Vec<usize> = (0..3)
+        .filter(|&i| children(leg_trees[i].rod).next().is_some())
+        .collect();
+    let tree_leg = match tree_legs.as_slice() {
+        [i] => *i,
+        _ => {
+            return Err(src.invalid(
+                "link",
+                &links[0].name,
+                format!(
+                    "exactly one leg's rod must carry the plate in the tree; {} do",
+                    tree_legs.len()
+                ),
+            ));
+        }
+    };
+    let rod = leg_trees[tree_leg].rod;
+    let ball1 = single_child(rod, JointKind::Revolute, "first spherical-joint revolute")?;
+    let ball2 = single_child(
+        joints[ball1].child,
+        JointKind::Revolute,
+        "second spherical-joint revolute",
+    )?;
+    let ball3 = single_child(
+        joints[ball2].child,
+        JointKind::Revolute,
+        "third spherical-joint revolute",
+    )?;
+    let plate_link = joints[ball3].child;
+    let tree_closure_point = world_origin(ball1);
+    for k in [ball1, ball2, ball3] {
+        let miss = (tree_closure_point - world_origin(k))
+            .cross(&world_axis(k))
+            .norm();
+        if miss > COINCIDENT_M {
+            return Err(src.invalid("joint", &joints[k].name, format!(
+                "axis passes {:.3} mm from the spherical joint's centre; the three revolutes of a spherical joint must meet in one point",
+                miss * 1e3
+            )));
+        }
+    }
+    for link_between in [joints[ball1].child, joints[ball2].child] {
+        if links[link_between].mass_kg != 0.0 {
+            return Err(src.invalid(
+                "link",
+                &links[link_between].name,
+                "lies inside a spherical joint and must be massless (no <inertial>)",
+            ));
+        }
+    }
+    if world_axis(ball1)
+        .dot(&world_axis(ball2).cross(&world_axis(ball3)))
+        .abs()
+        < 1e-3
+    {
+        return Err(src.invalid(
+            "joint",
+            &joints[ball1].name,
+            "the spherical joint's three axes are coplanar at home (gimbal lock)",
+        ));
+    }
+
+    // The declared closures of the other two legs.
+    let world_from_plate = world_from_link[plate_link];
+    let mut plate_joints_world = [Vector3::zeros(); 3];
+    plate_joints_world[tree_leg] = tree_closure_point;
+    let mut closures = Vec::new();
+    let declared = declared_closures(&src)?;
+    for (i, leg) in leg_trees.iter().enumerate() {
+        if i == tree_leg {
+            continue;
+        }
+        let rod_name = &links[leg.rod].name;
+        let plate_name = &links[plate_link].name;
+        let matching: Vec<&DeclaredClosure> = declared
+            .iter()
+            .filter(|c| &c.body_a.0 == rod_name)
+            .collect();
+        let c = match matching.as_slice() {
+            [c] => *c,
+            [] => {
+                return Err(src.invalid("link", rod_name, format!(
+                    "leg {}'s rod is not closed to the plate: expected a <twin:ball_constraint> (xmlns:twin=\"{TWIN_URDF_NS}\") with body_a link=\"{rod_name}\" and body_b link=\"{plate_name}\"",
+                    i + 1
+                )));
+            }
+            _ => {
+                return Err(src.invalid(
+                    "link",
+                    rod_name,
+                    "has more than one <twin:ball_constraint>",
+                ));
+            }
+        };
+        let element = format!("twin:ball_constraint `{}`", c.name);
+        if &c.body_b.0 != plate_name {
+            return Err(src.invalid_at(
+                c.node,
+                element,
+                format!(
+                    "body_b is `{}`; expected the plate `{plate_name}`",
+                    c.body_b.0
+                ),
+            ));
+        }
+        let on_rod = world_from_link[leg.rod] * Point3::from(c.body_a.1);
+        let on_plate = world_from_plate * Point3::from(c.body_b.1);
+        let gap = (on_rod - on_plate).norm();
+        if gap > COINCIDENT_M {
+            return Err(src.invalid_at(c.node, element, format!(
+                "the rod's point {:?} and the plate's point {:?} are {:.3} mm apart at home; the closure point must meet the plate",
+                on_rod.coords.as_slice(), on_plate.coords.as_slice(), gap * 1e3
+            )));
+        }
+        plate_joints_world[i] = on_rod.coords;
+        closures.push(BallClosure {
+            name: c.name.clone(),
+            rod_link: leg.rod,
+            point_on_rod_m: c.body_a.1,
+            point_on_plate_m: c.body_b.1,
+        });
+    }
+    for c in &declared {
+        if !closures.iter().any(|k| k.name == c.name) {
+            return Err(src.invalid_at(
+                c.node,
+                format!("twin:ball_constraint `{}`", c.name),
+                format!(
+                    "body_a `{}` is not the rod of a leg that the tree leaves open",
+                    c.body_a.0
+                ),
+            ));
+        }
+    }
+
+    // Leg geometry in the thesis's terms.
+    let mut base_joints = [Vector3::zeros(); 3];
+    let mut active_axes = [Vector3::z_axis(); 3];
+    let mut passive_axes = [Vector3::z_axis(); 3];
+    for (i, leg) in leg_trees.iter().enumerate() {
+        base_joints[i] = world_origin(leg.active);
+        active_axes[i] = world_axis(leg.active);
+        passive_axes[i] = world_axis(leg.passive);
+        let miss = (world_origin(leg.passive) - base_joints[i]).norm();
+        if miss > COINCIDENT_M {
+            return Err(src.invalid("joint", &joints[leg.passive].name, format!(
+                "sits {:.3} mm from the active revolute's origin; the passive and active axes must meet at B_{}", miss * 1e3, i + 1
+            )));
+        }
+        let along = Unit::new_normalize(plate_joints_world[i] - base_joints[i]);
+        let off_leg = world_axis(leg.prismatic).cross(&along).norm();
+        if off_leg > 1e-6 {
+            return Err(src.invalid("joint", &joints[leg.prismatic].name, format!(
+                "axis is {:.4}° off the leg B_{1} → T_{1}; the prismatic joint must run along the leg", off_leg.asin().to_degrees(), i + 1
+            )));
+        }
+    }
+    let plate_from_world = world_from_plate.inverse();
+    let plate_joints = plate_joints_world
+        .map(|t| plate_from_world * Point3::from(t))
+        .map(|p| p.coords);
+    let (roll, pitch, yaw) = world_from_plate.rotation.euler_angles();
+    let home = Pose {
+        position_m: world_from_plate.translation.vector,
+        roll_rad: roll,
+        pitch_rad: pitch,
+        yaw_rad: yaw,
+    };
+    let geometry = Geometry::new(base_joints, plate_joints, active_axes, passive_axes, home)
+        .map_err(|e| src.invalid("robot", &robot.name, e.to_string()))?;
+
+    let limit_of = |k: usize| {
+        joints[k]
+            .limit
+            .clone()
+            .expect("revolute and prismatic joints have limits")
+    };
+    let legs = [0, 1, 2].map(|i| {
+        let leg = &leg_trees[i];
+        LegJoints {
+            active: limit_of(leg.active),
+            passive: limit_of(leg.passive),
+            prismatic: limit_of(leg.prismatic),
+            rod_link: leg.rod,
+        }
+    });
+    for (i, leg) in legs.iter().enumerate() {
+        let mass = links[leg.rod_link].mass_kg;
+        if mass <= 0.0 {
+            return Err(src.invalid(
+                "link",
+                &links[leg.rod_link].name,
+                format!(
+                    "leg {}'s rod has mass {mass} kg; expected a real <inertial>",
+                    i + 1
+                ),
+            ));
+        }
+    }
+    if links[plate_link].mass_kg <= 0.0 {
+        return Err(src.invalid(
+            "link",
+            &links[plate_link].name,
+            "the plate has no mass; expected a real <inertial>",
+        ));
+    }
+
+    Ok(RigModel {
+        name: robot.name.clone(),
+        links,
+        joints,
+        closures,
+        plate_link,
+        tree_leg,
+        legs,
+        geometry,
+    })
+}
