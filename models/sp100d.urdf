@@ -11,9 +11,9 @@
   Geometry. The thesis does not give the SP-100D's dimensions.
   - R = 0.35 m, the base-joint radius, is an ASSUMPTION: translation commands do not
     determine it, and every rotation command depends on it.
-  - R - r = 0.101991 m and h = 0.460418 m (home height of the T-joint plane above the
+  - R - r = 0.101988 m and h = 0.460420 m (home height of the T-joint plane above the
     B-joint plane) are what `twin calibrate assets/thesis/ik_cases.toml` recovers from
-    the thesis's Fig. 2.5(b), (c) IK cases; so r = 0.248009 m. Every other number
+    the thesis's Fig. 2.5(b), (c) IK cases; so r = 0.248012 m. Every other number
     below follows from R, R - r and h.
 
   Loop closures (the `twin` convention). URDF is a tree: the plate hangs from leg 2's
@@ -68,22 +68,22 @@
   </joint>
   <joint name="leg1_passive" type="revolute">
     <!-- Passive revolute: perpendicular to the active axis (tangential at home); frame tilted by
-         atan2(R - r, h) = 12.490367° so that its z axis points along the leg B1 -> T1. -->
-    <origin xyz="0 0 0" rpy="0 -0.217998023 0"/>
+         atan2(R - r, h) = 12.489958° so that its z axis points along the leg B1 -> T1. -->
+    <origin xyz="0 0 0" rpy="0 -0.217990895 0"/>
     <parent link="leg1_yoke"/><child link="leg1_housing"/><axis xyz="0 1 0"/>
     <limit lower="-0.523598776" upper="0.523598776" effort="0" velocity="3"/>
   </joint>
   <joint name="leg1_prismatic" type="prismatic">
-    <!-- Active prismatic (actuator #2) along the leg; home length sqrt((R - r)^2 + h^2) = 471.579154 mm.
+    <!-- Active prismatic (actuator #2) along the leg; home length sqrt((R - r)^2 + h^2) = 471.580458 mm.
          Its position is the leg-length change from home. -->
-    <origin xyz="0 0 0.471579154"/>
+    <origin xyz="0 0 0.471580458"/>
     <parent link="leg1_housing"/><child link="leg1_rod"/><axis xyz="0 0 1"/>
     <limit lower="-0.125" upper="0.125" effort="600" velocity="0.5"/>
   </joint>
   <!-- Loop closure: leg 1's spherical joint. -->
   <twin:ball_constraint name="leg1_ball">
     <twin:body_a link="leg1_rod" xyz="0 0 0"/>
-    <twin:body_b link="top_plate" xyz="-0.1240045 0.214782094 0"/>
+    <twin:body_b link="top_plate" xyz="-0.124006 0.214784692 0"/>
   </twin:ball_constraint>
 
   <!-- Leg 2: B2 at +0° about Z on the base-joint circle (R = 0.35 m). -->
@@ -111,15 +111,15 @@
   </joint>
   <joint name="leg2_passive" type="revolute">
     <!-- Passive revolute: perpendicular to the active axis (tangential at home); frame tilted by
-         atan2(R - r, h) = 12.490367° so that its z axis points along the leg B2 -> T2. -->
-    <origin xyz="0 0 0" rpy="0 -0.217998023 0"/>
+         atan2(R - r, h) = 12.489958° so that its z axis points along the leg B2 -> T2. -->
+    <origin xyz="0 0 0" rpy="0 -0.217990895 0"/>
     <parent link="leg2_yoke"/><child link="leg2_housing"/><axis xyz="0 1 0"/>
     <limit lower="-0.523598776" upper="0.523598776" effort="0" velocity="3"/>
   </joint>
   <joint name="leg2_prismatic" type="prismatic">
-    <!-- Active prismatic (actuator #4) along the leg; home length sqrt((R - r)^2 + h^2) = 471.579154 mm.
+    <!-- Active prismatic (actuator #4) along the leg; home length sqrt((R - r)^2 + h^2) = 471.580458 mm.
          Its position is the leg-length change from home. -->
-    <origin xyz="0 0 0.471579154"/>
+    <origin xyz="0 0 0.471580458"/>
     <parent link="leg2_housing"/><child link="leg2_rod"/><axis xyz="0 0 1"/>
     <limit lower="-0.125" upper="0.125" effort="600" velocity="0.5"/>
   </joint>
@@ -137,9 +137,9 @@
     <limit lower="-0.785398163" upper="0.785398163" effort="0" velocity="6"/>
   </joint>
   <joint name="leg2_ball_roll" type="revolute">
-    <!-- The plate frame sits at the plate centre, r = 0.248009 m from T2 along the plate's x axis,
+    <!-- The plate frame sits at the plate centre, r = 0.248012 m from T2 along the plate's x axis,
          so the roll axis (plate x) passes through T2. -->
-    <origin xyz="-0.242139218 0 0.053638261" rpy="0 0.217998023 0"/>
+    <origin xyz="-0.24214253 0 0.053637184" rpy="0 0.217990895 0"/>
     <parent link="leg2_ball_b"/><child link="top_plate"/><axis xyz="1 0 0"/>
     <limit lower="-0.785398163" upper="0.785398163" effort="0" velocity="6"/>
   </joint>
@@ -169,26 +169,26 @@
   </joint>
   <joint name="leg3_passive" type="revolute">
     <!-- Passive revolute: perpendicular to the active axis (tangential at home); frame tilted by
-         atan2(R - r, h) = 12.490367° so that its z axis points along the leg B3 -> T3. -->
-    <origin xyz="0 0 0" rpy="0 -0.217998023 0"/>
+         atan2(R - r, h) = 12.489958° so that its z axis points along the leg B3 -> T3. -->
+    <origin xyz="0 0 0" rpy="0 -0.217990895 0"/>
     <parent link="leg3_yoke"/><child link="leg3_housing"/><axis xyz="0 1 0"/>
     <limit lower="-0.523598776" upper="0.523598776" effort="0" velocity="3"/>
   </joint>
   <joint name="leg3_prismatic" type="prismatic">
-    <!-- Active prismatic (actuator #6) along the leg; home length sqrt((R - r)^2 + h^2) = 471.579154 mm.
+    <!-- Active prismatic (actuator #6) along the leg; home length sqrt((R - r)^2 + h^2) = 471.580458 mm.
          Its position is the leg-length change from home. -->
-    <origin xyz="0 0 0.471579154"/>
+    <origin xyz="0 0 0.471580458"/>
     <parent link="leg3_housing"/><child link="leg3_rod"/><axis xyz="0 0 1"/>
     <limit lower="-0.125" upper="0.125" effort="600" velocity="0.5"/>
   </joint>
   <!-- Loop closure: leg 3's spherical joint. -->
   <twin:ball_constraint name="leg3_ball">
     <twin:body_a link="leg3_rod" xyz="0 0 0"/>
-    <twin:body_b link="top_plate" xyz="-0.1240045 -0.214782094 0"/>
+    <twin:body_b link="top_plate" xyz="-0.124006 -0.214784692 0"/>
   </twin:ball_constraint>
 
   <link name="top_plate">
-    <!-- Aluminium top plate Ø560 × 12 mm (7.98 kg) resting 20 mm above the T-joint plane. Frame at the centre of the T-joint circle (r = 0.248009 m), x toward T2. -->
+    <!-- Aluminium top plate Ø560 × 12 mm (7.98 kg) resting 20 mm above the T-joint plane. Frame at the centre of the T-joint circle (r = 0.248012 m), x toward T2. -->
     <inertial><origin xyz="0 0 0.02"/><mass value="7.98"/><inertia ixx="0.15650376" ixy="0" ixz="0" iyy="0.15650376" iyz="0" izz="0.312816"/></inertial>
     <visual><origin xyz="0 0 0.02"/><geometry><cylinder radius="0.28" length="0.012"/></geometry><material name="plate"/></visual>
   </link>

@@ -4,10 +4,12 @@
 //!
 //! Each reference value is weighed by its own precision: half a unit of its last
 //! printed digit, which the case file keeps by writing values as decimal strings
-//! exactly as published ("20.95" is ±0.005). A value that no geometry can match
-//! within its precision is inconsistent with the rest; the fit rejects such values
-//! one at a time, worst first, until every remaining value is matched within its
-//! rounding, and reports which it rejected.
+//! exactly as published ("20.95" is ±0.005). Rounding errors are bounded, so the fit
+//! is minimax (Chebyshev): the geometry whose worst-matched value is matched best.
+//! A value that no geometry can match within its precision together with the others
+//! is inconsistent; the fit rejects such values one at a time, worst first, until one
+//! geometry matches every remaining value within its rounding, and reports which it
+//! rejected.
 //!
 //! Only R − r and h are fitted (DIGEST §4: translation commands determine nothing
 //! else); the base joints B_i and the axes stay as the model gives them.
@@ -348,30 +350,27 @@ fn normalized_residuals(
     Ok((geometry, r))
 }
 
-/// Levenberg–Marquardt on the kept residuals (nalgebra's Cholesky for the damped
-/// normal equations; forward-difference Jacobian).
+/// Levenberg–Marquardt on Σ w_k r_k² (nalgebra's Cholesky for the damped normal
+/// equations; forward-difference Jacobian). A zero weight leaves a value out.
 fn fit(
     start: &Geometry,
     cases: &[Case],
-    keep: &[bool],
+    weights: &[f64],
     mut params: [f64; 2],
 ) -> Result<[f64; 2], CalibrationError> {
     const MAX_ITERATIONS: usize = 200;
     const STEP_M: f64 = 1e-8;
-    let kept = |r: Vec<f64>| {
-        DVector::from_iterator(
-            keep.iter().filter(|&&k| k).count(),
-            r.into_iter().zip(keep).filter(|(_, k)| **k).map(|(v, _)| v),
-        )
-    };
-    let mut r = kept(normalized_residuals(start, cases, &params)?.1);
+    let sqrt_w: Vec<f64> = weights.iter().map(|w| w.sqrt()).collect();
+    let weighted =
+        |r: Vec<f64>| DVector::from_iterator(r.len(), r.iter().zip(&sqrt_w).map(|(r, s)| r * s));
+    let mut r = weighted(normalized_residuals(start, cases, &params)?.1);
     let mut lambda = 1e-3;
     for _ in 0..MAX_ITERATIONS {
         let mut j = DMatrix::zeros(r.len(), 2);
         for col in 0..2 {
             let mut p = params;
             p[col] += STEP_M;
-            let rp = kept(normalized_residuals(start, cases, &p)?.1);
+            let rp = weighted(normalized_residuals(start, cases, &p)?.1);
             j.set_column(col, &((rp - &r) / STEP_M));
         }
         let jtj = j.transpose() * &j;
@@ -383,16 +382,20 @@ fn fit(
             }
             let Some(step) = damped.cholesky().map(|c| c.solve(&(-&jtr))) else {
                 lambda *= 10.0;
+                if lambda > 1e12 {
+                    return Ok(params);
+                }
                 continue;
             };
             let trial = [params[0] + step[0], params[1] + step[1]];
-            let trial_r = normalized_residuals(start, cases, &trial).map(|(_, r)| kept(r));
-            match trial_r {
+            match normalized_residuals(start, cases, &trial).map(|(_, r)| weighted(r)) {
                 Ok(tr) if tr.norm_squared() <= r.norm_squared() => {
+                    let reduction = r.norm_squared() - tr.norm_squared();
+                    let converged = step.amax() < 1e-12 || reduction <= 1e-14 * r.norm_squared();
                     params = trial;
                     r = tr;
                     lambda = (lambda * 0.1).max(1e-12);
-                    if step.amax() < 1e-13 {
+                    if converged {
                         return Ok(params);
                     }
                     break;
@@ -411,26 +414,84 @@ fn fit(
     })
 }
 
+/// Largest |r_k| over the kept values.
+fn worst(r: &[f64], keep: &[bool]) -> (usize, f64) {
+    (0..r.len())
+        .filter(|&k| keep[k])
+        .map(|k| (k, r[k].abs()))
+        .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a })
+}
+
+/// Minimax (Chebyshev) fit: the geometry that minimises the largest |r_k| over the
+/// kept values, by Lawson's iteratively reweighted least squares (weights
+/// w_k ← w_k |r_k| / Σ w_j |r_j|). For values known to a bounded rounding error this is
+/// the natural estimate, and it answers directly whether one geometry matches them
+/// all within their rounding.
+fn minimax_fit(
+    start: &Geometry,
+    cases: &[Case],
+    keep: &[bool],
+    params: [f64; 2],
+) -> Result<([f64; 2], f64), CalibrationError> {
+    const LAWSON_ITERATIONS: usize = 200;
+    let kept = keep.iter().filter(|&&k| k).count() as f64;
+    let mut weights: Vec<f64> = keep
+        .iter()
+        .map(|&k| if k { 1.0 / kept } else { 0.0 })
+        .collect();
+    let mut p = params;
+    let mut best = (p, worst(&normalized_residuals(start, cases, &p)?.1, keep).1);
+    for _ in 0..LAWSON_ITERATIONS {
+        // With a gross error among the values the reweighting can drive the fit
+        // into impossible geometry; the best point so far still answers the question.
+        let Ok(next) = fit(start, cases, &weights, p) else {
+            break;
+        };
+        p = next;
+        let Ok((_, r)) = normalized_residuals(start, cases, &p) else {
+            break;
+        };
+        let max = worst(&r, keep).1;
+        if max < best.1 {
+            best = (p, max);
+        }
+        let total: f64 = weights.iter().zip(&r).map(|(w, r)| w * r.abs()).sum();
+        if total <= 0.0 {
+            break;
+        }
+        for (w, r) in weights.iter_mut().zip(&r) {
+            *w *= r.abs() / total;
+        }
+    }
+    Ok(best)
+}
+
 /// Fits R − r and h of `start` to `cases`, rejecting inconsistent values (see the
 /// module doc). Starts from `start`'s own offset and height.
+///
+/// Each round fits by least squares and by minimax. If the minimax fit matches every
+/// kept value within its rounding, it is the answer. Otherwise the value worst
+/// matched by the least-squares fit (where a gross error stands out) is rejected.
 pub fn calibrate(start: &Geometry, cases: &[Case]) -> Result<Calibration, CalibrationError> {
     let n = cases.iter().map(|c| c.values.len()).sum();
     let mut keep = vec![true; n];
     let mut params = [start.radial_offset_m(), start.home_height_m()];
     loop {
-        params = fit(start, cases, &keep, params)?;
-        let (_, r) = normalized_residuals(start, cases, &params)?;
-        let worst = (0..n)
-            .filter(|&k| keep[k])
-            .max_by(|&a, &b| r[a].abs().total_cmp(&r[b].abs()));
-        match worst {
-            Some(k) if r[k].abs() > REJECT_BEYOND_HALF_UNITS => keep[k] = false,
-            _ => break,
+        let kept = keep.iter().filter(|&&k| k).count();
+        let weights: Vec<f64> = keep.iter().map(|&k| if k { 1.0 } else { 0.0 }).collect();
+        let least_squares = fit(start, cases, &weights, params)?;
+        let (minimax, max) = minimax_fit(start, cases, &keep, least_squares)?;
+        if max <= REJECT_BEYOND_HALF_UNITS {
+            params = minimax;
+            break;
         }
-        let remaining = keep.iter().filter(|&&k| k).count();
-        if remaining < 3 {
-            return Err(CalibrationError::NoConsistentSubset { remaining });
+        if kept <= 3 {
+            return Err(CalibrationError::NoConsistentSubset { remaining: kept });
         }
+        let (_, r) = normalized_residuals(start, cases, &least_squares)?;
+        let (reject, _) = worst(&r, &keep);
+        keep[reject] = false;
+        params = least_squares;
     }
     let (geometry, r) = normalized_residuals(start, cases, &params)?;
     let mut residuals = Vec::with_capacity(n);

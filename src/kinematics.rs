@@ -148,20 +148,36 @@ pub fn inverse(geometry: &Geometry, pose: &Pose) -> JointState {
     for i in 0..3 {
         let leg = &geometry.legs[i];
         let d = leg_vector(geometry, &r, &p, i);
-        let theta = leg.theta_sin_ref.dot(&d).atan2(leg.theta_cos_ref.dot(&d));
-        // ψ: undo the active rotation, then measure the swing about the passive axis
-        // from the home leg direction.
-        let d_unrotated = Rotation3::from_axis_angle(&leg.active_axis, -theta) * d;
+        let (s, c) = (leg.theta_sin_ref.dot(&d), leg.theta_cos_ref.dot(&d));
+        // ψ: undo the active rotation, which turns the perpendicular part of d back
+        // onto n₀ (d' = (d·â)â + |n| n₀), then measure the swing about the passive
+        // axis from the home leg direction.
+        let d_unrotated = leg.active_axis.into_inner() * leg.active_axis.dot(&d)
+            + leg.theta_cos_ref * (s * s + c * c).sqrt();
         let u0 = leg.home_direction;
-        let psi = leg
+        state.leg_length_m[i] = d.norm();
+        state.theta_rad[i] = s.atan2(c);
+        state.passive_rad[i] = leg
             .passive_axis
             .dot(&u0.cross(&d_unrotated))
             .atan2(u0.dot(&d_unrotated));
-        state.leg_length_m[i] = d.norm();
-        state.theta_rad[i] = theta;
-        state.passive_rad[i] = psi;
     }
     state
+}
+
+/// The actuated joint vector q = F(X) (eq. 2.8: eqs. 2.6 and 2.7) alone, equal to
+/// `inverse(..).q()` without the passive angles: what the set-point pipeline and the
+/// Newton loop of [`forward`] evaluate per sample.
+pub fn actuated(geometry: &Geometry, pose: &Pose) -> Vector6<f64> {
+    let r = *pose.rotation().matrix();
+    let mut q = Vector6::zeros();
+    for i in 0..3 {
+        let leg = &geometry.legs[i];
+        let d = leg_vector(geometry, &r, &pose.position_m, i);
+        q[i] = d.norm();
+        q[i + 3] = leg.theta_sin_ref.dot(&d).atan2(leg.theta_cos_ref.dot(&d));
+    }
+    q
 }
 
 /// Partial derivatives ∂R/∂α, ∂R/∂β, ∂R/∂γ of eq. 2.1.
@@ -223,7 +239,13 @@ pub fn condition_number(geometry: &Geometry, jacobian: &Matrix6<f64>) -> f64 {
             }
         }
     }
-    let sv = scaled.singular_values();
+    // nalgebra's unbounded SVD can spin forever on a matrix with exactly zero
+    // columns; the bounded one gives up, and a matrix it cannot decompose is singular.
+    const SVD_MAX_ITERATIONS: usize = 100;
+    let Some(svd) = scaled.try_svd(false, false, f64::EPSILON, SVD_MAX_ITERATIONS) else {
+        return f64::INFINITY;
+    };
+    let sv = svd.singular_values;
     let (max, min) = sv.iter().fold((0.0f64, f64::INFINITY), |(mx, mn), &s| {
         (mx.max(s), mn.min(s))
     });
@@ -259,7 +281,7 @@ pub fn forward(
     let mut residual = f64::INFINITY;
     for iteration in 0..=FK_MAX_ITERATIONS {
         let pose = Pose::from_vector(&x);
-        let error = inverse(geometry, &pose).q() - q_target;
+        let error = actuated(geometry, &pose) - q_target;
         residual = error.amax();
         if !residual.is_finite() {
             break;

@@ -238,8 +238,8 @@ fn calibrate_cmd(model: &RigModel, cases_path: &Path, as_json: bool) -> Result<(
     println!("  home height h           {:.6} m", c.home_height_m);
     println!();
     println!(
-        "{:<8} {:<12} {:<8} {:>10} {:>12} {:>12}  {}",
-        "case", "figure", "value", "published", "fitted", "half-units", ""
+        "{:<8} {:<12} {:<8} {:>10} {:>12} {:>12}",
+        "case", "figure", "value", "published", "fitted", "half-units"
     );
     for r in &c.residuals {
         println!(
@@ -266,7 +266,7 @@ fn regress_cmd(model: &RigModel, as_json: bool) -> Result<bool> {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
         println!(
-            "{:<14} {:<42} {:>16} {:>18} {:>28}  verdict",
+            "{:<14} {:<42} {:>16} {:>18} {:>38}  verdict",
             "figure", "quantity", "thesis", "twin", "deviation"
         );
         for r in &rows {
@@ -278,7 +278,7 @@ fn regress_cmd(model: &RigModel, as_json: bool) -> Result<bool> {
                 regress::Verdict::Fail => format!("FAIL: {}", r.reason),
             };
             println!(
-                "{:<14} {:<42} {:>16} {:>18} {:>28}  {verdict}",
+                "{:<14} {:<42} {:>16} {:>18} {:>38}  {verdict}",
                 r.figure, r.quantity, r.thesis, r.twin, r.deviation
             );
         }

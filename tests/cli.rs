@@ -1,0 +1,154 @@
+//! The `twin` command line: `ik`, `fk`, `calibrate`, `regress`, and one clear
+//! one-line error with a non-zero exit for bad input.
+
+mod common;
+
+use std::process::{Command, Output};
+
+fn twin(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_twin"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the twin binary runs")
+}
+
+fn stdout_json(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+}
+
+/// A failure: non-zero exit, nothing on stdout, one line on stderr.
+fn one_line_error(out: &Output) -> String {
+    assert!(!out.status.success());
+    assert!(
+        out.stdout.is_empty(),
+        "stdout: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    err
+}
+
+fn numbers(v: &serde_json::Value, key: &str) -> Vec<f64> {
+    v[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("key {key}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn ik_json_gives_the_four_arrays() {
+    let v = stdout_json(&twin(&["ik", "--pose", "100,0,0,0,0,0", "--json"]));
+    for key in [
+        "leg_length_m",
+        "leg_length_change_mm",
+        "theta_deg",
+        "theta_change_deg",
+    ] {
+        assert_eq!(numbers(&v, key).len(), 3, "{key}");
+    }
+    let dl = numbers(&v, "leg_length_change_mm");
+    assert!((dl[1] - -11.16).abs() <= 0.005, "Fig. 2.5(b) d2 {dl:?}");
+}
+
+#[test]
+fn ik_takes_negative_values() {
+    let v = stdout_json(&twin(&["ik", "--pose", "-100,0,0,0,0,0", "--json"]));
+    assert!(
+        numbers(&v, "leg_length_change_mm")[1] > 0.0,
+        "moving away from B2 lengthens leg 2"
+    );
+}
+
+#[test]
+fn fk_inverts_ik() {
+    let ik = stdout_json(&twin(&["ik", "--pose", "10,-20,30,2,-3,4", "--json"]));
+    let dl = numbers(&ik, "leg_length_change_mm");
+    let dt = numbers(&ik, "theta_change_deg");
+    let joints = format!(
+        "{},{},{},{},{},{}",
+        dl[0], dl[1], dl[2], dt[0], dt[1], dt[2]
+    );
+    let fk = stdout_json(&twin(&["fk", "--joints", &joints, "--json"]));
+    let pose = numbers(&fk, "pose");
+    for (got, want) in pose.iter().zip([10.0, -20.0, 30.0, 2.0, -3.0, 4.0]) {
+        assert!((got - want).abs() < 1e-6, "{pose:?}");
+    }
+    assert!(fk["residual"].as_f64().unwrap() < 1e-12);
+}
+
+#[test]
+fn calibrate_prints_the_fit_and_every_residual() {
+    let out = twin(&["calibrate", "assets/thesis/ik_cases.toml", "--json"]);
+    let v = stdout_json(&out);
+    assert!((v["base_radius_m"].as_f64().unwrap() - 0.35).abs() < 1e-8);
+    assert_eq!(v["residuals"].as_array().unwrap().len(), 12);
+}
+
+#[test]
+fn regress_passes_and_prints_a_table() {
+    let out = twin(&["regress"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("Fig. 2.5(b)")
+            && text.contains("documented deviation")
+            && !text.contains("FAIL")
+    );
+    let rows = stdout_json(&twin(&["regress", "--json"]));
+    assert!(rows.as_array().unwrap().len() >= 15);
+}
+
+#[test]
+fn a_pose_with_five_numbers_is_refused() {
+    let err = one_line_error(&twin(&["ik", "--pose", "1,2,3,4,5"]));
+    assert!(
+        err.contains("expected 6 comma-separated numbers") && err.contains("got 5"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_nan_in_the_pose_is_refused() {
+    let err = one_line_error(&twin(&["ik", "--pose", "0,0,NaN,0,0,0"]));
+    assert!(
+        err.contains("item 3 \"NaN\" is not a finite number"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_unreachable_pose_names_leg_joint_value_and_limit() {
+    let err = one_line_error(&twin(&["ik", "--pose", "0,0,-200,0,0,0"]));
+    assert!(
+        err.contains("unreachable")
+            && err.contains("leg 1")
+            && err.contains("leg1_prismatic")
+            && err.contains("[-0.125000, 0.125000] m"),
+        "{err}"
+    );
+}
+
+#[test]
+fn unreachable_joints_are_refused() {
+    let err = one_line_error(&twin(&["fk", "--joints", "200,200,200,0,0,0"]));
+    assert!(err.contains("leg1_prismatic"), "{err}");
+}
+
+#[test]
+fn an_unreadable_model_is_refused_naming_the_file() {
+    let err = one_line_error(&twin(&["--model", "models/none.urdf", "regress"]));
+    assert!(err.contains("models/none.urdf: cannot read"), "{err}");
+}

@@ -1,0 +1,170 @@
+//! The URDF convention (module `twin::model`): what the loader builds from the two
+//! models, and how it refuses a malformed file, a missing closure, a closure that
+//! does not meet the plate, and non-finite numbers: naming the element and why.
+
+mod common;
+
+use std::f64::consts::PI;
+
+use twin::model::{ModelError, RigModel};
+
+/// Model numbers are written to the nanometre; derived ones agree to this.
+const MODEL_PRECISION: f64 = 1e-8;
+
+fn azimuth_deg(v: &nalgebra::Vector3<f64>) -> f64 {
+    v.y.atan2(v.x) * 180.0 / PI
+}
+
+#[test]
+fn sp100d_frames_follow_the_thesis() {
+    let model = common::sp100d();
+    let g = &model.geometry;
+    // DIGEST §3: X toward B2, B1 at +120°, B3 at −120°, Z up; x of the plate toward T2.
+    let azimuths: Vec<f64> = g
+        .legs
+        .iter()
+        .map(|l| azimuth_deg(&l.base_joint_m))
+        .collect();
+    for (got, want) in azimuths.iter().zip([120.0, 0.0, -120.0]) {
+        assert!((got - want).abs() < 1e-6, "B azimuths {azimuths:?}");
+    }
+    assert!((azimuth_deg(&g.legs[1].plate_joint_m)).abs() < 1e-6);
+    for leg in &g.legs {
+        // Active axis: the outward radial direction through B_i.
+        let radial =
+            nalgebra::Vector3::new(leg.base_joint_m.x, leg.base_joint_m.y, 0.0).normalize();
+        assert!((leg.active_axis.into_inner() - radial).norm() < MODEL_PRECISION);
+        assert!(leg.passive_axis.dot(&leg.active_axis).abs() < MODEL_PRECISION);
+        assert!(
+            (leg.base_joint_m.xy().norm() - 0.35).abs() < MODEL_PRECISION,
+            "R = 0.35 m (assumed)"
+        );
+    }
+    assert!(
+        g.home.roll_rad.abs() + g.home.pitch_rad.abs() + g.home.yaw_rad.abs() < MODEL_PRECISION
+    );
+    assert_eq!(model.links[model.plate_link].name, "top_plate");
+    assert_eq!(model.tree_leg, 1, "leg 2 carries the plate in the tree");
+    assert_eq!(model.closures.len(), 2);
+    assert!(
+        model.links.iter().filter(|l| l.mass_kg > 0.0).all(|l| l
+            .inertia_kg_m2
+            .symmetric_eigenvalues()
+            .min()
+            > 0.0)
+    );
+}
+
+#[test]
+fn thesis_ch3_has_the_fig_3_3b_parameters() {
+    let model = common::thesis_ch3();
+    let g = &model.geometry;
+    assert!((g.base_radius_m() - 0.5).abs() < MODEL_PRECISION);
+    assert!(
+        (g.radial_offset_m() - 0.2).abs() < MODEL_PRECISION,
+        "top radius 0.3 m"
+    );
+    assert!((g.home.position_m - nalgebra::Vector3::new(0.0, 0.0, 0.5)).norm() < MODEL_PRECISION);
+    let plate = &model.links[model.plate_link];
+    assert_eq!(plate.mass_kg, 1.0);
+    assert_eq!(plate.inertia_kg_m2, nalgebra::Matrix3::identity());
+    for leg in &model.legs {
+        assert_eq!(model.links[leg.rod_link].mass_kg, 1.0);
+    }
+    let yoke = model.link_index("leg1_yoke").unwrap();
+    assert_eq!(
+        model.links[yoke].inertia_kg_m2[(0, 0)],
+        1.0,
+        "revolute-axis inertia 1 kg·m² about x, the active axis"
+    );
+}
+
+fn sp100d_text() -> String {
+    std::fs::read_to_string(common::repo_path("models/sp100d.urdf")).unwrap()
+}
+
+fn refuse(text: &str) -> String {
+    match RigModel::from_urdf_str(text, "bad.urdf") {
+        Ok(_) => panic!("accepted a bad URDF"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn malformed_xml_is_refused_with_its_line() {
+    let text = sp100d_text().replacen("</link>", "</lnk>", 1);
+    let err = RigModel::from_urdf_str(&text, "bad.urdf").unwrap_err();
+    assert!(
+        matches!(err, ModelError::Xml { line, .. } if line > 1),
+        "{err}"
+    );
+    assert!(err.to_string().starts_with("bad.urdf:"), "{err}");
+}
+
+#[test]
+fn a_missing_closure_is_refused_naming_the_leg() {
+    let text = sp100d_text();
+    let start = text
+        .find("<twin:ball_constraint name=\"leg3_ball\">")
+        .unwrap();
+    let end = text[start..].find("</twin:ball_constraint>").unwrap()
+        + start
+        + "</twin:ball_constraint>".len();
+    let err = refuse(&format!("{}{}", &text[..start], &text[end..]));
+    assert!(
+        err.contains("link `leg3_rod`") && err.contains("not closed to the plate"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_closure_that_misses_the_plate_is_refused_with_the_gap() {
+    let text = sp100d_text();
+    let needle = "<twin:body_b link=\"top_plate\" xyz=\"";
+    let at = text.find(needle).unwrap() + needle.len();
+    let moved = format!(
+        "{}0.01 {}",
+        &text[..at],
+        text[at..].split_once(' ').unwrap().1
+    );
+    let err = refuse(&moved);
+    assert!(
+        err.contains("twin:ball_constraint `leg1_ball`") && err.contains("mm apart"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_non_finite_number_is_refused_naming_the_element() {
+    let text = sp100d_text().replacen("<mass value=\"0.6\"/>", "<mass value=\"NaN\"/>", 1);
+    let err = refuse(&text);
+    assert!(
+        err.contains("link `leg1_rod`") && err.contains("mass") && err.contains("NaN"),
+        "{err}"
+    );
+    let line: u32 = err.split(':').nth(1).unwrap().parse().unwrap();
+    assert!(line > 1, "{err}");
+}
+
+#[test]
+fn a_joint_without_limits_is_refused() {
+    let text = sp100d_text();
+    let start = text.find("<joint name=\"leg2_prismatic\"").unwrap();
+    let limit = text[start..].find("<limit").unwrap() + start;
+    let limit_end = text[limit..].find("/>").unwrap() + limit + 2;
+    let err = refuse(&format!("{}{}", &text[..limit], &text[limit_end..]));
+    assert!(
+        err.contains("joint `leg2_prismatic`") && err.contains("no <limit>"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_unreadable_file_is_refused_naming_it() {
+    let err = RigModel::load("no/such/model.urdf").unwrap_err();
+    assert!(
+        err.to_string()
+            .starts_with("no/such/model.urdf: cannot read"),
+        "{err}"
+    );
+}
