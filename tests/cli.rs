@@ -152,3 +152,11 @@ fn an_unreadable_model_is_refused_naming_the_file() {
     let err = one_line_error(&twin(&["--model", "models/none.urdf", "regress"]));
     assert!(err.contains("models/none.urdf: cannot read"), "{err}");
 }
+
+#[test]
+fn regress_exits_non_zero_when_a_check_fails() {
+    // The chapter-3 model is not the SP-100D: the Fig. 2.5 numbers must fail with it.
+    let out = twin(&["--model", "models/thesis_ch3.urdf", "regress"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("FAIL"));
+}

@@ -79,3 +79,20 @@ fn forward_kinematics_refuses_a_singular_pose() {
     .unwrap_err();
     assert!(matches!(err, KinematicsError::Singular { .. }), "{err}");
 }
+
+/// Legs of 50 mm cannot reach a plate whose joints sit 100 mm inside the base joints:
+/// Newton has no solution to find and must say so instead of returning a pose.
+#[test]
+fn forward_kinematics_refuses_joint_values_no_pose_has() {
+    let model = common::sp100d();
+    let g = &model.geometry;
+    let target = Vector6::new(0.05, 0.05, 0.05, 0.0, 0.0, 0.0);
+    let err = kinematics::forward(g, &target, &g.home).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            KinematicsError::FkNotConverged { .. } | KinematicsError::Singular { .. }
+        ),
+        "{err}"
+    );
+}
