@@ -6,6 +6,10 @@
 //!   loop closures);
 //! - [`kinematics`]: inverse kinematics (eqs. 2.6, 2.7), the velocity Jacobian
 //!   (eq. 2.10) and Newton–Raphson forward kinematics;
+//! - [`scenario`]: a test scenario (command profile, motion controller) read from TOML;
+//! - [`profile`]: stage 1, the profile integrated to plate poses;
+//! - [`setpoints`]: stages 2 and 3, inverse kinematics of every pose, the limit check
+//!   and the set-point table for the motion card;
 //! - [`calibrate`]: least-squares fit of the rig's geometry to reference IK cases;
 //! - [`regress`]: the thesis regressions, figure by figure.
 #![warn(missing_docs)]
@@ -13,4 +17,7 @@
 pub mod calibrate;
 pub mod kinematics;
 pub mod model;
+pub mod profile;
 pub mod regress;
+pub mod scenario;
+pub mod setpoints;

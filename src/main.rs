@@ -11,7 +11,10 @@ use serde_json::json;
 use twin::calibrate;
 use twin::kinematics::{self, MAX_CONDITION_NUMBER};
 use twin::model::RigModel;
+use twin::profile::{self, Trajectory};
 use twin::regress;
+use twin::scenario::Scenario;
+use twin::setpoints::{self, Plan};
 
 #[derive(Parser)]
 #[command(
@@ -54,6 +57,20 @@ enum Command {
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
+    },
+    /// Pre-flight check of a scenario without physics: every limit the profile would
+    /// break, and integration drift; exits non-zero if a limit breaks.
+    Check {
+        /// Scenario file (TOML), e.g. scenarios/mixed6.toml.
+        scenario: PathBuf,
+    },
+    /// Write the set-point table for the real motion card (refused if a limit breaks).
+    Export {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output CSV file.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Run every thesis regression; exits non-zero if any check fails.
     Regress {
@@ -286,12 +303,112 @@ fn regress_cmd(model: &RigModel, as_json: bool) -> Result<bool> {
     Ok(regress::all_pass(&rows))
 }
 
+/// Stages 1–3 of the pipeline for a scenario file.
+fn plan_scenario(model: &RigModel, path: &Path) -> Result<(Scenario, Trajectory, Plan)> {
+    let scenario = Scenario::load(path)?;
+    let trajectory = profile::integrate(&scenario.profile, &model.geometry.home)
+        .with_context(|| path.display().to_string())?;
+    let plan = setpoints::plan(model, &trajectory, scenario.controller.contour_interval_s);
+    Ok((scenario, trajectory, plan))
+}
+
+fn check_cmd(model: &RigModel, path: &Path) -> Result<bool> {
+    let (scenario, trajectory, plan) = plan_scenario(model, path)?;
+    let n = trajectory.samples.len();
+    println!(
+        "scenario `{}`: {} s, {n} samples at {} ms, {} set-points at {} ms (card plays them at {} ms)",
+        scenario.name,
+        scenario.profile.duration_s,
+        scenario.profile.sample_interval_s * 1e3,
+        plan.setpoints.points.len(),
+        plan.setpoints.interval_s * 1e3,
+        scenario.controller.actual_interval_s * 1e3,
+    );
+    println!(
+        "{:<18} {:>14} {:>14} {:>18}",
+        "joint", "peak |Δq|", "peak speed", "peak acceleration"
+    );
+    for c in 0..6 {
+        let (scale, unit) = if c < 3 {
+            (1e3, "mm")
+        } else {
+            (1f64.to_degrees(), "deg")
+        };
+        let peak = plan
+            .setpoints
+            .points
+            .iter()
+            .fold(0.0f64, |m, row| m.max(row[c].abs()));
+        println!(
+            "{:<18} {:>11.3} {unit:<3}{:>10.3} {unit}/s {:>12.3} {unit}/s²",
+            plan.setpoints.joints[c],
+            peak * scale,
+            plan.peak_velocity[c] * scale,
+            plan.peak_acceleration[c] * scale,
+        );
+    }
+    for d in profile::drift(&trajectory) {
+        let (scale, unit) = if d.coordinate.starts_with('P') {
+            (1e3, "mm")
+        } else {
+            (1f64.to_degrees(), "deg")
+        };
+        println!(
+            "warning: {} drifts {:+.3} {unit} over the run (its mean rate is more than half its swing of ±{:.3} {unit}/s): the integrated profile runs away (give the matching initial velocity, or command a cosine)",
+            d.coordinate,
+            d.drift * scale,
+            d.rate_swing * scale
+        );
+    }
+    if plan.violations.is_empty() {
+        println!("limits: none broken");
+        return Ok(true);
+    }
+    println!("limits: {} broken", plan.violations.len());
+    for v in &plan.violations {
+        println!("  {v}");
+    }
+    Ok(false)
+}
+
+fn export_cmd(model: &RigModel, path: &Path, out: &Path) -> Result<()> {
+    let (_, _, plan) = plan_scenario(model, path)?;
+    if let Some(first) = plan.violations.first() {
+        bail!(
+            "{}: refused to export {}: {} limit violation(s), the first: {first} (see `twin check`)",
+            path.display(),
+            out.display(),
+            plan.violations.len()
+        );
+    }
+    // Write beside the target and rename, so that a failure leaves no half-written table.
+    let partial = out.with_extension("csv.partial");
+    let file = std::fs::File::create(&partial)
+        .with_context(|| format!("cannot create {}", partial.display()))?;
+    let written = plan.setpoints.write_csv(std::io::BufWriter::new(file));
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&partial);
+        return Err(e).with_context(|| format!("cannot write {}", out.display()));
+    }
+    std::fs::rename(&partial, out)
+        .with_context(|| format!("cannot move {} to {}", partial.display(), out.display()))?;
+    println!(
+        "wrote {} set-points every {} ms to {}",
+        plan.setpoints.points.len(),
+        plan.setpoints.interval_s * 1e3,
+        out.display()
+    );
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<bool> {
     let model = load_model(&cli.model)?;
     match cli.command {
         Command::Ik { pose, json } => ik(&model, &pose, json).map(|_| true),
         Command::Fk { joints, json } => fk(&model, &joints, json).map(|_| true),
         Command::Calibrate { cases, json } => calibrate_cmd(&model, &cases, json).map(|_| true),
+        Command::Check { scenario } => check_cmd(&model, &scenario),
+        Command::Export { scenario, out } => export_cmd(&model, &scenario, &out).map(|_| true),
         Command::Regress { json } => regress_cmd(&model, json),
     }
 }

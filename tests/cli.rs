@@ -160,3 +160,77 @@ fn regress_exits_non_zero_when_a_check_fails() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("FAIL"));
 }
+
+const TOO_FAR: &str = "schema = 1\nname = \"too_far\"\n[profile]\nduration_s = 1.0\n[profile.accel_mm_s2]\nz = \"10000*cos(10*t)\"\n";
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("twin-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn check_passes_the_thesis_scenarios() {
+    let out = twin(&["check", "scenarios/mixed6.toml"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("limits: none broken"));
+}
+
+#[test]
+fn check_lists_broken_limits_and_exits_non_zero() {
+    let dir = scratch("check");
+    let path = dir.join("too_far.toml");
+    std::fs::write(&path, TOO_FAR).unwrap();
+    let out = twin(&["check", path.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("limits: 18 broken") && text.contains("leg 2 `leg2_prismatic` position"),
+        "{text}"
+    );
+}
+
+#[test]
+fn export_writes_the_table_and_refuses_a_profile_past_a_limit() {
+    let dir = scratch("export");
+    let table = dir.join("mixed6.csv");
+    let out = twin(&[
+        "export",
+        "scenarios/mixed6.toml",
+        "--out",
+        table.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(&table).unwrap().lines().count(),
+        1 + 1001
+    );
+
+    let path = dir.join("too_far.toml");
+    std::fs::write(&path, TOO_FAR).unwrap();
+    let refused = dir.join("too_far.csv");
+    let err = one_line_error(&twin(&[
+        "export",
+        path.to_str().unwrap(),
+        "--out",
+        refused.to_str().unwrap(),
+    ]));
+    assert!(
+        err.contains("refused to export")
+            && err.contains("leg 1 `leg1_prismatic`")
+            && err.contains("at t = "),
+        "{err}"
+    );
+    assert!(
+        !refused.exists() && !dir.join("too_far.csv.partial").exists(),
+        "nothing is written"
+    );
+}

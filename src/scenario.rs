@@ -1,0 +1,402 @@
+//! Scenario files (`scenarios/*.toml`, schema 1): the command profile, the motion
+//! controller and (with the physics twin) the simulation. Read once into an immutable
+//! [`Scenario`] in SI units; every key that carries a unit names it.
+//!
+//! ```toml
+//! schema = 1
+//! name = "mixed6"
+//! description = "Fig. 6.2: all six axes at once"
+//!
+//! [profile]
+//! duration_s = 10.0
+//! sample_interval_ms = 1.0          # integration and check step (default 1 ms)
+//!
+//! [profile.accel_mm_s2]             # plate-centre acceleration, inertial axes (default "0")
+//! x = "1000*cos(10*t)"
+//! [profile.rate_deg_s]              # Euler-angle rates α̇, β̇, γ̇ (default "0")
+//! roll = "20*sin(10*t)"
+//! [profile.initial]                 # from the home pose (default: at rest at home)
+//! position_mm = [0, 0, 0]
+//! attitude_deg = [0, 0, 0]
+//! velocity_mm_s = [0, 0, 0]
+//!
+//! [controller]
+//! contour_interval_ms = 10.0        # the interval the card is commanded with (default 10)
+//! actual_interval_ms = 10.12        # the interval it runs at (default: as commanded)
+//! interpolation = "cubic"           # "cubic" (spline through the points) or "linear"
+//! ```
+
+use std::path::Path;
+
+use exmex::prelude::*;
+use nalgebra::Vector3;
+use serde::Deserialize;
+
+/// The schema version this build reads.
+pub const SCHEMA: u32 = 1;
+
+/// A profile channel: an expression in `t` (seconds), compiled once.
+#[derive(Clone, Debug)]
+pub struct Channel {
+    /// The expression as written, e.g. "1000*cos(10*t)".
+    pub text: String,
+    /// Its value when it does not depend on `t`.
+    constant: Option<f64>,
+    expr: FlatEx<f64>,
+    /// Factor from the key's unit to SI (e.g. 1e-3 for mm/s²).
+    to_si: f64,
+}
+
+impl Channel {
+    /// The channel's value at `t_s`, in SI units.
+    pub fn at(&self, t_s: f64) -> f64 {
+        match self.constant {
+            Some(c) => c,
+            None => self.expr.eval(&[t_s]).map_or(f64::NAN, |v| v * self.to_si),
+        }
+    }
+
+    /// Whether the channel is identically zero.
+    pub fn is_zero(&self) -> bool {
+        self.constant == Some(0.0)
+    }
+}
+
+/// The motion card's interpolation between buffered contour points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Interpolation {
+    /// A cubic (Catmull–Rom) spline through the points, as contoured moves spline them.
+    Cubic,
+    /// Straight lines between points.
+    Linear,
+}
+
+/// The command profile (DIGEST §6, stage 1).
+#[derive(Clone, Debug)]
+pub struct Profile {
+    /// Length of the profile (s).
+    pub duration_s: f64,
+    /// Integration and check step (s).
+    pub sample_interval_s: f64,
+    /// Plate-centre acceleration P̈x, P̈y, P̈z in inertial axes (m/s²).
+    pub accel: [Channel; 3],
+    /// Euler-angle rates α̇, β̇, γ̇ (rad/s).
+    pub rate: [Channel; 3],
+    /// Initial position change from home (m).
+    pub initial_position_m: Vector3<f64>,
+    /// Initial attitude change from home, α β γ (rad).
+    pub initial_attitude_rad: Vector3<f64>,
+    /// Initial velocity (m/s).
+    pub initial_velocity_m_s: Vector3<f64>,
+}
+
+/// The motion controller (DIGEST §6, stage 4: NI PCI-7356 in contoured-move mode).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Controller {
+    /// Interval the card is commanded with (s).
+    pub contour_interval_s: f64,
+    /// Interval the card really plays the points at (s).
+    pub actual_interval_s: f64,
+    /// Interpolation between points.
+    pub interpolation: Interpolation,
+}
+
+/// A loaded, validated scenario.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// Scenario name.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// The command profile.
+    pub profile: Profile,
+    /// The motion controller.
+    pub controller: Controller,
+}
+
+/// Why a scenario was refused. Each names the file; `Toml` carries toml's line and
+/// column.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("{path}: cannot read: {error}")]
+    Io {
+        /// File path.
+        path: String,
+        /// The I/O error.
+        error: std::io::Error,
+    },
+    /// Syntax error, wrong type or unknown key.
+    #[error("{path}: {message}")]
+    Toml {
+        /// File path.
+        path: String,
+        /// toml's message (line, column, key), with a suggestion for a near-miss key.
+        message: String,
+    },
+    /// A key has a value outside what it accepts.
+    #[error("{path}: {key} = {value}: expected {expected}")]
+    Invalid {
+        /// File path.
+        path: String,
+        /// Dotted key.
+        key: String,
+        /// The value found.
+        value: String,
+        /// What is accepted.
+        expected: String,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioToml {
+    schema: u32,
+    name: String,
+    #[serde(default)]
+    description: String,
+    profile: ProfileToml,
+    #[serde(default)]
+    controller: ControllerToml,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProfileToml {
+    duration_s: f64,
+    #[serde(default = "default_sample_interval_ms")]
+    sample_interval_ms: f64,
+    #[serde(default)]
+    accel_mm_s2: AxesToml,
+    #[serde(default)]
+    rate_deg_s: AnglesToml,
+    #[serde(default)]
+    initial: InitialToml,
+}
+
+fn default_sample_interval_ms() -> f64 {
+    1.0
+}
+
+/// A channel left out is "0".
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct AxesToml {
+    x: Option<String>,
+    y: Option<String>,
+    z: Option<String>,
+}
+
+/// A channel left out is "0".
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct AnglesToml {
+    roll: Option<String>,
+    pitch: Option<String>,
+    yaw: Option<String>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct InitialToml {
+    #[serde(default)]
+    position_mm: [f64; 3],
+    #[serde(default)]
+    attitude_deg: [f64; 3],
+    #[serde(default)]
+    velocity_mm_s: [f64; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ControllerToml {
+    #[serde(default = "default_contour_interval_ms")]
+    contour_interval_ms: f64,
+    actual_interval_ms: Option<f64>,
+    #[serde(default = "default_interpolation")]
+    interpolation: Interpolation,
+}
+
+impl Default for ControllerToml {
+    fn default() -> Self {
+        Self {
+            contour_interval_ms: default_contour_interval_ms(),
+            actual_interval_ms: None,
+            interpolation: default_interpolation(),
+        }
+    }
+}
+
+fn default_contour_interval_ms() -> f64 {
+    10.0
+}
+
+fn default_interpolation() -> Interpolation {
+    Interpolation::Cubic
+}
+
+/// Adds "did you mean `x`?" to serde's "unknown field `y`, expected one of `a`, `b`".
+fn suggest(message: String) -> String {
+    let Some(rest) = message.split("unknown field `").nth(1) else {
+        return message;
+    };
+    let Some((unknown, expected)) = rest.split_once('`') else {
+        return message;
+    };
+    let best = expected
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .map(|candidate| (strsim::damerau_levenshtein(unknown, candidate), candidate))
+        .min();
+    match best {
+        Some((distance, candidate)) if distance <= 3 => {
+            format!("{}; did you mean `{candidate}`?", message.trim_end())
+        }
+        _ => message,
+    }
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+        let path = path.as_ref();
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|error| ScenarioError::Io {
+            path: p.clone(),
+            error,
+        })?;
+        Self::parse(&text, &p)
+    }
+
+    /// Parses scenario text; `path` names it in errors.
+    pub fn parse(text: &str, path: &str) -> Result<Self, ScenarioError> {
+        let raw: ScenarioToml = toml::from_str(text).map_err(|e| ScenarioError::Toml {
+            path: path.to_string(),
+            message: suggest(e.to_string()),
+        })?;
+        let invalid = |key: &str, value: String, expected: &str| ScenarioError::Invalid {
+            path: path.to_string(),
+            key: key.to_string(),
+            value,
+            expected: expected.to_string(),
+        };
+        if raw.schema != SCHEMA {
+            return Err(invalid(
+                "schema",
+                raw.schema.to_string(),
+                &format!("{SCHEMA}, the schema this twin reads"),
+            ));
+        }
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(invalid(key, v.to_string(), "a finite number > 0"))
+            }
+        };
+        let p = &raw.profile;
+        let duration_s = positive("profile.duration_s", p.duration_s)?;
+        let sample_interval_s =
+            positive("profile.sample_interval_ms", p.sample_interval_ms)? * 1e-3;
+        let samples = duration_s / sample_interval_s;
+        if (samples - samples.round()).abs() > 1e-9 * samples.max(1.0) {
+            return Err(invalid(
+                "profile.duration_s",
+                duration_s.to_string(),
+                "a whole number of sample intervals",
+            ));
+        }
+        let channel =
+            |key: &str, text: &Option<String>, to_si: f64| -> Result<Channel, ScenarioError> {
+                let text = text.as_deref().unwrap_or("0");
+                let expr = exmex::parse::<f64>(text).map_err(|e| {
+                    invalid(
+                        key,
+                        format!("\"{text}\""),
+                        &format!("an expression in t, such as \"1000*cos(10*t)\" ({e})"),
+                    )
+                })?;
+                let constant = match expr.var_names() {
+                    [] => Some(
+                        expr.eval(&[])
+                            .map_err(|e| invalid(key, format!("\"{text}\""), &e.to_string()))?
+                            * to_si,
+                    ),
+                    [t] if t == "t" => None,
+                    names => {
+                        return Err(invalid(
+                            key,
+                            format!("\"{text}\""),
+                            &format!("an expression in t alone, not in {names:?}"),
+                        ));
+                    }
+                };
+                Ok(Channel {
+                    text: text.to_string(),
+                    constant,
+                    expr,
+                    to_si,
+                })
+            };
+        let a = &p.accel_mm_s2;
+        let accel = [
+            channel("profile.accel_mm_s2.x", &a.x, 1e-3)?,
+            channel("profile.accel_mm_s2.y", &a.y, 1e-3)?,
+            channel("profile.accel_mm_s2.z", &a.z, 1e-3)?,
+        ];
+        let r = &p.rate_deg_s;
+        let deg = 1f64.to_radians();
+        let rate = [
+            channel("profile.rate_deg_s.roll", &r.roll, deg)?,
+            channel("profile.rate_deg_s.pitch", &r.pitch, deg)?,
+            channel("profile.rate_deg_s.yaw", &r.yaw, deg)?,
+        ];
+        let vector = |key: &str, v: [f64; 3], to_si: f64| {
+            if v.iter().all(|x| x.is_finite()) {
+                Ok(Vector3::from(v) * to_si)
+            } else {
+                Err(invalid(key, format!("{v:?}"), "three finite numbers"))
+            }
+        };
+        let i = &p.initial;
+        let profile = Profile {
+            duration_s,
+            sample_interval_s,
+            accel,
+            rate,
+            initial_position_m: vector("profile.initial.position_mm", i.position_mm, 1e-3)?,
+            initial_attitude_rad: vector("profile.initial.attitude_deg", i.attitude_deg, deg)?,
+            initial_velocity_m_s: vector("profile.initial.velocity_mm_s", i.velocity_mm_s, 1e-3)?,
+        };
+        let c = &raw.controller;
+        let contour_interval_s =
+            positive("controller.contour_interval_ms", c.contour_interval_ms)? * 1e-3;
+        let actual_interval_s = match c.actual_interval_ms {
+            Some(v) => positive("controller.actual_interval_ms", v)? * 1e-3,
+            None => contour_interval_s,
+        };
+        let ratio = contour_interval_s / sample_interval_s;
+        if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
+            return Err(invalid(
+                "controller.contour_interval_ms",
+                c.contour_interval_ms.to_string(),
+                &format!(
+                    "a whole multiple of profile.sample_interval_ms = {}",
+                    p.sample_interval_ms
+                ),
+            ));
+        }
+        Ok(Self {
+            name: raw.name,
+            description: raw.description,
+            profile,
+            controller: Controller {
+                contour_interval_s,
+                actual_interval_s,
+                interpolation: c.interpolation,
+            },
+        })
+    }
+}

@@ -1,0 +1,324 @@
+//! Stage 2 and 3 of the pipeline (DIGEST §6): inverse kinematics of every sampled
+//! pose, the limit check, and the set-point table at the contour interval: the table
+//! that the real motion card is given and that drives the simulated actuators.
+//!
+//! Joint velocities and accelerations are central differences of the sampled joint
+//! values (one-sided at the ends): second-order, 1e-5 relative at 1 kHz for 10 rad/s
+//! profiles, far inside what a limit check needs.
+
+use std::io::Write;
+
+use crate::kinematics::{self, JointState};
+use crate::model::{JointLimit, RigModel};
+use crate::profile::Trajectory;
+
+/// Which joint of a leg.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// Active prismatic (m).
+    Prismatic,
+    /// Active revolute θ (rad).
+    Active,
+    /// Passive revolute ψ (rad).
+    Passive,
+}
+
+/// Which limit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LimitKind {
+    /// Position against `<limit lower upper>`.
+    Position,
+    /// Speed against `<limit velocity>`.
+    Velocity,
+}
+
+/// A stretch of time over which one joint breaks one limit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Violation {
+    /// Leg 1..3.
+    pub leg: usize,
+    /// URDF joint name.
+    pub joint: String,
+    /// Position or velocity.
+    pub kind: LimitKind,
+    /// First sample out of limits (s).
+    pub from_s: f64,
+    /// Last sample out of limits (s).
+    pub to_s: f64,
+    /// When it is worst (s).
+    pub worst_at_s: f64,
+    /// The worst value (m, rad, m/s or rad/s; positions from home).
+    pub worst_value: f64,
+    /// The limit it passes (same unit).
+    pub limit: f64,
+    /// Unit of the values.
+    pub unit: &'static str,
+}
+
+impl Violation {
+    /// How far past the limit the worst value goes (same unit, positive).
+    pub fn excess(&self) -> f64 {
+        (self.worst_value - self.limit).abs()
+    }
+}
+
+impl std::fmt::Display for Violation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (scale, unit) = match self.unit {
+            "m" => (1e3, "mm"),
+            "m/s" => (1e3, "mm/s"),
+            "rad" => (1f64.to_degrees(), "deg"),
+            _ => (1f64.to_degrees(), "deg/s"),
+        };
+        let what = match self.kind {
+            LimitKind::Position => "position",
+            LimitKind::Velocity => "speed",
+        };
+        write!(
+            f,
+            "leg {} `{}` {what} {:+.3} {unit} at t = {:.3} s passes its limit {:+.3} {unit} by {:.3} {unit} (out of limits from {:.3} s to {:.3} s)",
+            self.leg,
+            self.joint,
+            self.worst_value * scale,
+            self.worst_at_s,
+            self.limit * scale,
+            self.excess() * scale,
+            self.from_s,
+            self.to_s
+        )
+    }
+}
+
+/// The set-point table: actuated joint positions, as changes from home, at the contour
+/// interval.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SetpointTable {
+    /// The contour interval the points are meant for (s).
+    pub interval_s: f64,
+    /// Point k is meant for time k · interval_s.
+    /// Each row: [Δd1 Δd2 Δd3 (m), θ1 θ2 θ3 (rad)], changes from home.
+    pub points: Vec<[f64; 6]>,
+    /// Joint names in column order.
+    pub joints: [String; 6],
+}
+
+/// The outcome of stages 2 and 3 for one trajectory.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// Joint values at every trajectory sample.
+    pub joints: Vec<JointState>,
+    /// Largest |velocity| of each actuated joint [d1 d2 d3 θ1 θ2 θ3] (m/s, rad/s).
+    pub peak_velocity: [f64; 6],
+    /// Largest |acceleration| of each actuated joint (m/s², rad/s²).
+    pub peak_acceleration: [f64; 6],
+    /// Every limit the trajectory breaks, in time order.
+    pub violations: Vec<Violation>,
+    /// The set-points at the contour interval.
+    pub setpoints: SetpointTable,
+}
+
+/// Central difference of `values` at sample `k` (one-sided at the ends).
+fn derivative(values: &[f64], k: usize, h: f64) -> f64 {
+    let n = values.len();
+    match (k, n) {
+        (_, 0 | 1) => 0.0,
+        (0, _) => (values[1] - values[0]) / h,
+        (k, n) if k == n - 1 => (values[n - 1] - values[n - 2]) / h,
+        (k, _) => (values[k + 1] - values[k - 1]) / (2.0 * h),
+    }
+}
+
+/// Runs stages 2 and 3: IK of every sample, the limit check, and the set-points every
+/// `contour_interval_s` (a whole multiple of the trajectory's sample interval).
+pub fn plan(model: &RigModel, trajectory: &Trajectory, contour_interval_s: f64) -> Plan {
+    let g = &model.geometry;
+    let h = trajectory.sample_interval_s;
+    let home = kinematics::inverse(g, &g.home);
+    let joints: Vec<JointState> = trajectory
+        .samples
+        .iter()
+        .map(|s| kinematics::inverse(g, &s.pose))
+        .collect();
+    let times: Vec<f64> = trajectory.samples.iter().map(|s| s.time_s).collect();
+
+    let mut violations = Vec::new();
+    let mut peak_velocity = [0.0; 6];
+    let mut peak_acceleration = [0.0; 6];
+    for (i, leg) in model.legs.iter().enumerate() {
+        let series: [(&JointLimit, Role, Vec<f64>); 3] = [
+            (
+                &leg.prismatic,
+                Role::Prismatic,
+                joints
+                    .iter()
+                    .map(|j| j.leg_length_m[i] - home.leg_length_m[i])
+                    .collect(),
+            ),
+            (
+                &leg.active,
+                Role::Active,
+                joints.iter().map(|j| j.theta_rad[i]).collect(),
+            ),
+            (
+                &leg.passive,
+                Role::Passive,
+                joints.iter().map(|j| j.passive_rad[i]).collect(),
+            ),
+        ];
+        for (limit, role, position) in series {
+            let velocity: Vec<f64> = (0..position.len())
+                .map(|k| derivative(&position, k, h))
+                .collect();
+            let column = match role {
+                Role::Prismatic => Some(i),
+                Role::Active => Some(i + 3),
+                Role::Passive => None,
+            };
+            if let Some(c) = column {
+                peak_velocity[c] = velocity.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+                peak_acceleration[c] = (0..velocity.len())
+                    .fold(0.0, |m: f64, k| m.max(derivative(&velocity, k, h).abs()));
+            }
+            let (unit, rate_unit) = if role == Role::Prismatic {
+                ("m", "m/s")
+            } else {
+                ("rad", "rad/s")
+            };
+            let base = Violation {
+                leg: i + 1,
+                joint: limit.joint.clone(),
+                kind: LimitKind::Position,
+                from_s: 0.0,
+                to_s: 0.0,
+                worst_at_s: 0.0,
+                worst_value: 0.0,
+                limit: 0.0,
+                unit,
+            };
+            collect(
+                &times,
+                &position,
+                limit.lower,
+                limit.upper,
+                Violation {
+                    kind: LimitKind::Position,
+                    ..base.clone()
+                },
+                &mut violations,
+            );
+            collect(
+                &times,
+                &velocity,
+                -limit.velocity,
+                limit.velocity,
+                Violation {
+                    kind: LimitKind::Velocity,
+                    unit: rate_unit,
+                    ..base
+                },
+                &mut violations,
+            );
+        }
+    }
+    violations.sort_by(|a, b| a.from_s.total_cmp(&b.from_s).then(a.leg.cmp(&b.leg)));
+
+    let stride = (contour_interval_s / h).round().max(1.0) as usize;
+    let points = joints
+        .iter()
+        .step_by(stride)
+        .map(|j| {
+            let mut row = [0.0; 6];
+            for i in 0..3 {
+                row[i] = j.leg_length_m[i] - home.leg_length_m[i];
+                row[i + 3] = j.theta_rad[i];
+            }
+            row
+        })
+        .collect();
+    let names = |f: fn(&crate::model::LegJoints) -> &JointLimit| {
+        model.legs.each_ref().map(|l| f(l).joint.clone())
+    };
+    let [p1, p2, p3] = names(|l| &l.prismatic);
+    let [a1, a2, a3] = names(|l| &l.active);
+    Plan {
+        joints,
+        peak_velocity,
+        peak_acceleration,
+        violations,
+        setpoints: SetpointTable {
+            interval_s: stride as f64 * h,
+            points,
+            joints: [p1, p2, p3, a1, a2, a3],
+        },
+    }
+}
+
+/// Appends one [`Violation`] per stretch of samples outside [lower, upper].
+fn collect(
+    times: &[f64],
+    values: &[f64],
+    lower: f64,
+    upper: f64,
+    template: Violation,
+    out: &mut Vec<Violation>,
+) {
+    let mut open: Option<Violation> = None;
+    for (k, (&t, &v)) in times.iter().zip(values).enumerate() {
+        let limit = if v > upper {
+            Some(upper)
+        } else if v < lower {
+            Some(lower)
+        } else {
+            None
+        };
+        match (limit, open.as_mut()) {
+            (Some(limit), Some(o)) => {
+                o.to_s = t;
+                if (v - limit).abs() > o.excess() {
+                    (o.worst_value, o.worst_at_s, o.limit) = (v, t, limit);
+                }
+            }
+            (Some(limit), None) => {
+                open = Some(Violation {
+                    from_s: t,
+                    to_s: t,
+                    worst_at_s: t,
+                    worst_value: v,
+                    limit,
+                    ..template.clone()
+                });
+            }
+            (None, _) => out.extend(open.take()),
+        }
+        if k + 1 == values.len() {
+            out.extend(open.take());
+        }
+    }
+}
+
+impl SetpointTable {
+    /// Writes the table as CSV for the motion card: `time_s`, then each actuated joint in
+    /// the card's units (prismatic in mm, revolute in degrees, as changes from home), the
+    /// header naming joint and unit.
+    pub fn write_csv(&self, out: impl Write) -> csv::Result<()> {
+        let mut w = csv::Writer::from_writer(out);
+        let mut header = vec!["time_s".to_string()];
+        for (c, joint) in self.joints.iter().enumerate() {
+            header.push(format!("{joint}_{}", if c < 3 { "mm" } else { "deg" }));
+        }
+        w.write_record(&header)?;
+        for (k, row) in self.points.iter().enumerate() {
+            let mut record = vec![format!("{:.6}", k as f64 * self.interval_s)];
+            for (c, v) in row.iter().enumerate() {
+                record.push(if c < 3 {
+                    format!("{:.6}", v * 1e3)
+                } else {
+                    format!("{:.6}", v.to_degrees())
+                });
+            }
+            w.write_record(&record)?;
+        }
+        w.flush()?;
+        Ok(())
+    }
+}

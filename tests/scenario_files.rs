@@ -1,0 +1,133 @@
+//! Scenario files (schema 1): the shipped scenarios load, and every error names the
+//! file, the key (with toml's line), the bad value and what was expected; unknown keys
+//! are errors with a suggestion when one is close.
+
+mod common;
+
+use twin::scenario::{Interpolation, Scenario};
+
+const MINIMAL: &str = "schema = 1\nname = \"m\"\n[profile]\nduration_s = 1.0\n";
+
+fn refuse(text: &str) -> String {
+    Scenario::parse(text, "bad.toml")
+        .map(|_| ())
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn shipped_scenarios_load() {
+    let dir = common::repo_path("scenarios");
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            (s.controller.actual_interval_s - 10.12e-3).abs() < 1e-15,
+            "{}: the thesis's measured interval",
+            path.display()
+        );
+        names.push(s.name);
+    }
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "fig6_1a_px",
+            "fig6_1b_py",
+            "fig6_1c_pz",
+            "fig6_1d_roll",
+            "fig6_1e_pitch",
+            "fig6_1f_yaw",
+            "mixed6"
+        ]
+    );
+}
+
+#[test]
+fn defaults_are_documented_values() {
+    let s = Scenario::parse(MINIMAL, "m.toml").unwrap();
+    assert_eq!(s.profile.sample_interval_s, 1e-3);
+    assert_eq!(s.controller.contour_interval_s, 10e-3);
+    assert_eq!(
+        s.controller.actual_interval_s, 10e-3,
+        "actual defaults to the commanded interval"
+    );
+    assert_eq!(s.controller.interpolation, Interpolation::Cubic);
+    assert!(
+        s.profile
+            .accel
+            .iter()
+            .chain(&s.profile.rate)
+            .all(|c| c.is_zero())
+    );
+}
+
+#[test]
+fn an_unknown_key_is_refused_with_a_suggestion() {
+    let err = refuse(&MINIMAL.replace("[profile]\n", "[profile]\nsample_intervall_ms = 2\n"));
+    assert!(
+        err.starts_with("bad.toml: ") && err.contains("line 4"),
+        "{err}"
+    );
+    assert!(
+        err.contains("unknown field `sample_intervall_ms`")
+            && err.contains("did you mean `sample_interval_ms`?"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_wrong_type_names_the_line() {
+    let err = refuse(&MINIMAL.replace("duration_s = 1.0", "duration_s = \"ten\""));
+    assert!(
+        err.contains("line 4") && err.contains("duration_s"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_values_name_key_value_and_expectation() {
+    let cases = [
+        (
+            MINIMAL.replace("schema = 1", "schema = 2"),
+            "bad.toml: schema = 2: expected 1",
+        ),
+        (
+            MINIMAL.replace("1.0", "-1.0"),
+            "bad.toml: profile.duration_s = -1: expected a finite number > 0",
+        ),
+        (
+            MINIMAL.replace("1.0", "1.0005"),
+            "bad.toml: profile.duration_s = 1.0005: expected a whole number of sample intervals",
+        ),
+        (
+            format!("{MINIMAL}[profile.accel_mm_s2]\nx = \"1000*cos(10*s)\"\n"),
+            "bad.toml: profile.accel_mm_s2.x = \"1000*cos(10*s)\": expected an expression in t alone",
+        ),
+        (
+            format!("{MINIMAL}[profile.rate_deg_s]\nyaw = \"20*sin(10*t\"\n"),
+            "bad.toml: profile.rate_deg_s.yaw = \"20*sin(10*t\": expected an expression in t",
+        ),
+        (
+            format!("{MINIMAL}[controller]\ncontour_interval_ms = 2.5\n"),
+            "bad.toml: controller.contour_interval_ms = 2.5: expected a whole multiple of profile.sample_interval_ms = 1",
+        ),
+        (
+            format!("{MINIMAL}[profile.initial]\nposition_mm = [0, nan, 0]\n"),
+            "bad.toml: profile.initial.position_mm = [0.0, NaN, 0.0]: expected three finite numbers",
+        ),
+    ];
+    for (text, want) in cases {
+        let err = refuse(&text);
+        assert!(err.starts_with(want), "got  {err}\nwant {want}");
+    }
+}
+
+#[test]
+fn an_unreadable_file_is_named() {
+    let err = Scenario::load("scenarios/none.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("scenarios/none.toml: cannot read"), "{err}");
+}
