@@ -2,13 +2,17 @@
 //! plate-centre acceleration and Euler-angle rates to the plate's pose, velocity and
 //! attitude rate at every sample.
 //!
-//! The profile depends on time alone, so integration is quadrature. Each sample step
-//! uses Simpson's rule on the step's ends and midpoint (RK4 for ẍ = a(t)):
-//! v₊ = v + h/6 (a₀ + 4a½ + a₁), p₊ = p + h v + h²/6 (a₀ + 2a½), θ₊ = θ + h/6 (θ̇₀ + 4θ̇½ + θ̇₁).
-//! Its global error is about h⁴/2880 · [f‴] (Euler–Maclaurin), 1e-11 of the amplitude
-//! for the thesis's 10 rad/s profiles at 1 ms.
+//! The profile depends on time alone, so integration is quadrature on the profile's
+//! values at the samples: over each step [t_k, t_k+1] the profile is the cubic through
+//! the four nearest samples (k−1..k+2; one-sided at the ends), integrated exactly once
+//! for the velocity and twice for the position:
+//! v₊ = v + h (−f₋₁ + 13f₀ + 13f₁ − f₂)/24,
+//! p₊ = p + h v + h² (−8f₋₁ + 129f₀ + 66f₁ − 7f₂)/360.
+//! Fourth order: 2e-10 of the amplitude for the thesis's 10 rad/s profiles at 1 ms.
+//! The six channels are evaluated in parallel (rayon), each once per sample.
 
 use nalgebra::{Vector3, Vector6};
+use rayon::prelude::*;
 
 use crate::kinematics::Pose;
 use crate::scenario::{Channel, Profile};
@@ -50,65 +54,91 @@ pub struct NonFiniteProfile {
     pub value: f64,
 }
 
-const ACCEL_KEYS: [&str; 3] = ["accel_mm_s2.x", "accel_mm_s2.y", "accel_mm_s2.z"];
-const RATE_KEYS: [&str; 3] = ["rate_deg_s.roll", "rate_deg_s.pitch", "rate_deg_s.yaw"];
+const KEYS: [&str; 6] = [
+    "accel_mm_s2.x",
+    "accel_mm_s2.y",
+    "accel_mm_s2.z",
+    "rate_deg_s.roll",
+    "rate_deg_s.pitch",
+    "rate_deg_s.yaw",
+];
 
-fn eval(
-    channels: &[Channel; 3],
-    keys: &[&'static str; 3],
-    t: f64,
-) -> Result<Vector3<f64>, NonFiniteProfile> {
-    let mut out = Vector3::zeros();
-    for k in 0..3 {
-        let value = channels[k].at(t);
-        if !value.is_finite() {
-            return Err(NonFiniteProfile {
-                key: keys[k],
-                text: channels[k].text.clone(),
-                time_s: t,
-                value,
-            });
-        }
-        out[k] = value;
-    }
-    Ok(out)
-}
+/// Quadrature weights of the cubic through four samples, over one step, for
+/// ∫f and for ∫(t₁ − s) f(s) ds (in units of h and h²): interior steps (nodes k−1..k+2),
+/// the first step (nodes 0..3) and the last (nodes n−3..n).
+const INTERIOR: ([f64; 4], [f64; 4]) = (
+    [-1.0 / 24.0, 13.0 / 24.0, 13.0 / 24.0, -1.0 / 24.0],
+    [-8.0 / 360.0, 129.0 / 360.0, 66.0 / 360.0, -7.0 / 360.0],
+);
+const FIRST: ([f64; 4], [f64; 4]) = (
+    [9.0 / 24.0, 19.0 / 24.0, -5.0 / 24.0, 1.0 / 24.0],
+    [97.0 / 360.0, 114.0 / 360.0, -39.0 / 360.0, 8.0 / 360.0],
+);
+const LAST: ([f64; 4], [f64; 4]) = (
+    [1.0 / 24.0, -5.0 / 24.0, 19.0 / 24.0, 9.0 / 24.0],
+    [7.0 / 360.0, -36.0 / 360.0, 171.0 / 360.0, 38.0 / 360.0],
+);
+
+/// The fewest samples the four-point quadrature needs.
+pub const MIN_SAMPLES: usize = 4;
 
 /// Integrates `profile` from `home` (stage 1).
 pub fn integrate(profile: &Profile, home: &Pose) -> Result<Trajectory, NonFiniteProfile> {
     let h = profile.sample_interval_s;
     let n = (profile.duration_s / h).round() as usize;
-    let mut samples = Vec::with_capacity(n + 1);
+    let channels: Vec<&Channel> = profile.accel.iter().chain(&profile.rate).collect();
+    // values[c][k]: channel c at t_k.
+    let values: Vec<Vec<f64>> = channels
+        .par_iter()
+        .enumerate()
+        .map(|(c, channel)| {
+            (0..=n)
+                .map(|k| {
+                    let t = k as f64 * h;
+                    let value = channel.at(t);
+                    if value.is_finite() {
+                        Ok(value)
+                    } else {
+                        Err(NonFiniteProfile {
+                            key: KEYS[c],
+                            text: channel.text.clone(),
+                            time_s: t,
+                            value,
+                        })
+                    }
+                })
+                .collect()
+        })
+        .collect::<Result<_, _>>()?;
+    let at = |c: usize, k: usize| values[c][k];
+
+    let x_home = home.to_vector();
     let mut p = profile.initial_position_m;
     let mut v = profile.initial_velocity_m_s;
     let mut angles = profile.initial_attitude_rad;
-    let mut a0 = eval(&profile.accel, &ACCEL_KEYS, 0.0)?;
-    let mut r0 = eval(&profile.rate, &RATE_KEYS, 0.0)?;
-    let x_home = home.to_vector();
+    let mut samples = Vec::with_capacity(n + 1);
     for k in 0..=n {
-        let t = k as f64 * h;
         let x = x_home + Vector6::new(p.x, p.y, p.z, angles.x, angles.y, angles.z);
         samples.push(Sample {
-            time_s: t,
+            time_s: k as f64 * h,
             pose: Pose::from_vector(&x),
-            velocity: Vector6::new(v.x, v.y, v.z, r0.x, r0.y, r0.z),
-            accel_m_s2: a0,
+            velocity: Vector6::new(v.x, v.y, v.z, at(3, k), at(4, k), at(5, k)),
+            accel_m_s2: Vector3::new(at(0, k), at(1, k), at(2, k)),
         });
         if k == n {
             break;
         }
-        let (a_mid, a1) = (
-            eval(&profile.accel, &ACCEL_KEYS, t + 0.5 * h)?,
-            eval(&profile.accel, &ACCEL_KEYS, t + h)?,
-        );
-        let (r_mid, r1) = (
-            eval(&profile.rate, &RATE_KEYS, t + 0.5 * h)?,
-            eval(&profile.rate, &RATE_KEYS, t + h)?,
-        );
-        p += h * v + h * h / 6.0 * (a0 + 2.0 * a_mid);
-        v += h / 6.0 * (a0 + 4.0 * a_mid + a1);
-        angles += h / 6.0 * (r0 + 4.0 * r_mid + r1);
-        (a0, r0) = (a1, r1);
+        let (first, (once, twice)) = match k {
+            0 => (0, FIRST),
+            k if k + 1 == n => (n - 3, LAST),
+            k => (k - 1, INTERIOR),
+        };
+        let quad = |c: usize, w: &[f64; 4]| (0..4).map(|j| w[j] * at(c, first + j)).sum::<f64>();
+        for axis in 0..3 {
+            p[axis] += h * v[axis] + h * h * quad(axis, &twice);
+            v[axis] += h * quad(axis, &once);
+            angles[axis] += h * quad(axis + 3, &once);
+        }
     }
     Ok(Trajectory {
         sample_interval_s: h,

@@ -308,6 +308,16 @@ impl Scenario {
                 "a whole number of sample intervals",
             ));
         }
+        if (samples.round() as usize) < crate::profile::MIN_SAMPLES - 1 {
+            return Err(invalid(
+                "profile.duration_s",
+                duration_s.to_string(),
+                &format!(
+                    "at least {} sample intervals",
+                    crate::profile::MIN_SAMPLES - 1
+                ),
+            ));
+        }
         let channel =
             |key: &str, text: &Option<String>, to_si: f64| -> Result<Channel, ScenarioError> {
                 let text = text.as_deref().unwrap_or("0");

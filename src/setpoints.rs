@@ -4,9 +4,12 @@
 //!
 //! Joint velocities and accelerations are central differences of the sampled joint
 //! values (one-sided at the ends): second-order, 1e-5 relative at 1 kHz for 10 rad/s
-//! profiles, far inside what a limit check needs.
+//! profiles, far inside what a limit check needs. The samples' inverse kinematics
+//! runs in parallel (rayon).
 
 use std::io::Write;
+
+use rayon::prelude::*;
 
 use crate::kinematics::{self, JointState};
 use crate::model::{JointLimit, RigModel};
@@ -136,89 +139,50 @@ pub fn plan(model: &RigModel, trajectory: &Trajectory, contour_interval_s: f64) 
     let home = kinematics::inverse(g, &g.home);
     let joints: Vec<JointState> = trajectory
         .samples
-        .iter()
+        .par_iter()
         .map(|s| kinematics::inverse(g, &s.pose))
         .collect();
     let times: Vec<f64> = trajectory.samples.iter().map(|s| s.time_s).collect();
 
+    // The nine joints are checked in parallel.
+    let tasks: Vec<(usize, Role)> = (0..3)
+        .flat_map(|i| [(i, Role::Prismatic), (i, Role::Active), (i, Role::Passive)])
+        .collect();
+    let checks: Vec<JointCheck> = tasks
+        .par_iter()
+        .map(|&(i, role)| {
+            let leg = &model.legs[i];
+            let (limit, position): (&JointLimit, Vec<f64>) = match role {
+                Role::Prismatic => (
+                    &leg.prismatic,
+                    joints
+                        .iter()
+                        .map(|j| j.leg_length_m[i] - home.leg_length_m[i])
+                        .collect(),
+                ),
+                Role::Active => (&leg.active, joints.iter().map(|j| j.theta_rad[i]).collect()),
+                Role::Passive => (
+                    &leg.passive,
+                    joints.iter().map(|j| j.passive_rad[i]).collect(),
+                ),
+            };
+            check_joint(&times, &position, h, i + 1, role, limit)
+        })
+        .collect();
     let mut violations = Vec::new();
     let mut peak_velocity = [0.0; 6];
     let mut peak_acceleration = [0.0; 6];
-    for (i, leg) in model.legs.iter().enumerate() {
-        let series: [(&JointLimit, Role, Vec<f64>); 3] = [
-            (
-                &leg.prismatic,
-                Role::Prismatic,
-                joints
-                    .iter()
-                    .map(|j| j.leg_length_m[i] - home.leg_length_m[i])
-                    .collect(),
-            ),
-            (
-                &leg.active,
-                Role::Active,
-                joints.iter().map(|j| j.theta_rad[i]).collect(),
-            ),
-            (
-                &leg.passive,
-                Role::Passive,
-                joints.iter().map(|j| j.passive_rad[i]).collect(),
-            ),
-        ];
-        for (limit, role, position) in series {
-            let velocity: Vec<f64> = (0..position.len())
-                .map(|k| derivative(&position, k, h))
-                .collect();
-            let column = match role {
-                Role::Prismatic => Some(i),
-                Role::Active => Some(i + 3),
-                Role::Passive => None,
-            };
-            if let Some(c) = column {
-                peak_velocity[c] = velocity.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
-                peak_acceleration[c] = (0..velocity.len())
-                    .fold(0.0, |m: f64, k| m.max(derivative(&velocity, k, h).abs()));
-            }
-            let (unit, rate_unit) = if role == Role::Prismatic {
-                ("m", "m/s")
-            } else {
-                ("rad", "rad/s")
-            };
-            let base = Violation {
-                leg: i + 1,
-                joint: limit.joint.clone(),
-                kind: LimitKind::Position,
-                from_s: 0.0,
-                to_s: 0.0,
-                worst_at_s: 0.0,
-                worst_value: 0.0,
-                limit: 0.0,
-                unit,
-            };
-            collect(
-                &times,
-                &position,
-                limit.lower,
-                limit.upper,
-                Violation {
-                    kind: LimitKind::Position,
-                    ..base.clone()
-                },
-                &mut violations,
-            );
-            collect(
-                &times,
-                &velocity,
-                -limit.velocity,
-                limit.velocity,
-                Violation {
-                    kind: LimitKind::Velocity,
-                    unit: rate_unit,
-                    ..base
-                },
-                &mut violations,
-            );
+    for (&(i, role), check) in tasks.iter().zip(checks) {
+        let column = match role {
+            Role::Prismatic => Some(i),
+            Role::Active => Some(i + 3),
+            Role::Passive => None,
+        };
+        if let Some(c) = column {
+            peak_velocity[c] = check.peak_velocity;
+            peak_acceleration[c] = check.peak_acceleration;
         }
+        violations.extend(check.violations);
     }
     violations.sort_by(|a, b| a.from_s.total_cmp(&b.from_s).then(a.leg.cmp(&b.leg)));
 
@@ -250,6 +214,71 @@ pub fn plan(model: &RigModel, trajectory: &Trajectory, contour_interval_s: f64) 
             points,
             joints: [p1, p2, p3, a1, a2, a3],
         },
+    }
+}
+
+/// One joint's limit check over the whole trajectory.
+struct JointCheck {
+    peak_velocity: f64,
+    peak_acceleration: f64,
+    violations: Vec<Violation>,
+}
+
+fn check_joint(
+    times: &[f64],
+    position: &[f64],
+    h: f64,
+    leg: usize,
+    role: Role,
+    limit: &JointLimit,
+) -> JointCheck {
+    let velocity: Vec<f64> = (0..position.len())
+        .map(|k| derivative(position, k, h))
+        .collect();
+    let peak_velocity = velocity.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+    let peak_acceleration =
+        (0..velocity.len()).fold(0.0, |m: f64, k| m.max(derivative(&velocity, k, h).abs()));
+    let (unit, rate_unit) = if role == Role::Prismatic {
+        ("m", "m/s")
+    } else {
+        ("rad", "rad/s")
+    };
+    let base = Violation {
+        leg,
+        joint: limit.joint.clone(),
+        kind: LimitKind::Position,
+        from_s: 0.0,
+        to_s: 0.0,
+        worst_at_s: 0.0,
+        worst_value: 0.0,
+        limit: 0.0,
+        unit,
+    };
+    let mut violations = Vec::new();
+    collect(
+        times,
+        position,
+        limit.lower,
+        limit.upper,
+        base.clone(),
+        &mut violations,
+    );
+    collect(
+        times,
+        &velocity,
+        -limit.velocity,
+        limit.velocity,
+        Violation {
+            kind: LimitKind::Velocity,
+            unit: rate_unit,
+            ..base
+        },
+        &mut violations,
+    );
+    JointCheck {
+        peak_velocity,
+        peak_acceleration,
+        violations,
     }
 }
 
