@@ -10,11 +10,13 @@
 //! - [`profile`]: stage 1, the profile integrated to plate poses;
 //! - [`setpoints`]: stages 2 and 3, inverse kinematics of every pose, the limit check
 //!   and the set-point table for the motion card;
+//! - [`card`]: stage 4, the motion card playing the set-points at its real interval;
 //! - [`calibrate`]: least-squares fit of the rig's geometry to reference IK cases;
 //! - [`regress`]: the thesis regressions, figure by figure.
 #![warn(missing_docs)]
 
 pub mod calibrate;
+pub mod card;
 pub mod kinematics;
 pub mod model;
 pub mod profile;
