@@ -347,3 +347,77 @@ pub fn check_limits(model: &RigModel, state: &JointState) -> Result<(), Kinemati
     }
     Ok(())
 }
+
+/// `world_from_link` of every model link at `pose`, from the inverse kinematics'
+/// joint values (active, passive, prismatic) down each leg's chain, and the plate at
+/// `pose`. Links inside the tree leg's spherical joint are massless and are placed
+/// with their joint angles at zero.
+pub fn link_poses(model: &RigModel, pose: &Pose) -> Vec<nalgebra::Isometry3<f64>> {
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+    let q = inverse(&model.geometry, pose);
+    let home = inverse(&model.geometry, &model.geometry.home);
+    let mut value = vec![0.0; model.joints.len()];
+    for (i, leg) in model.legs.iter().enumerate() {
+        for (joint, v) in [
+            (&leg.active.joint, q.theta_rad[i]),
+            (&leg.passive.joint, q.passive_rad[i]),
+            (
+                &leg.prismatic.joint,
+                q.leg_length_m[i] - home.leg_length_m[i],
+            ),
+        ] {
+            if let Some(k) = model.joints.iter().position(|j| &j.name == joint) {
+                value[k] = v;
+            }
+        }
+    }
+    let mut world = vec![Isometry3::identity(); model.links.len()];
+    for (k, j) in model.joints.iter().enumerate() {
+        let motion = match j.kind {
+            crate::model::JointKind::Revolute => Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&j.axis, value[k]),
+            ),
+            crate::model::JointKind::Prismatic => Isometry3::from_parts(
+                Translation3::from(j.axis.into_inner() * value[k]),
+                UnitQuaternion::identity(),
+            ),
+            crate::model::JointKind::Fixed => Isometry3::identity(),
+        };
+        world[j.child] = world[j.parent] * j.parent_from_joint * motion;
+    }
+    world[model.plate_link] = Isometry3::from_parts(
+        pose.position_m.into(),
+        UnitQuaternion::from_rotation_matrix(&pose.rotation()),
+    );
+    world
+}
+
+/// Static actuator forces by virtual work: the six actuated-joint forces
+/// τ = [f1 f2 f3 (N), τ1 τ2 τ3 (N·m)] that hold the whole mechanism still at `pose`
+/// under gravity `gravity_z_m_s2`. With V(X) the potential energy of every link,
+/// τᵀ δq = δV for every motion δX, so Jᵀ τ = ∂V/∂X (J of eq. 2.10); ∂V/∂X by central
+/// differences of the link poses.
+pub fn static_actuator_forces(
+    model: &RigModel,
+    pose: &Pose,
+    gravity_z_m_s2: f64,
+) -> Option<Vector6<f64>> {
+    let potential = |x: &Pose| -> f64 {
+        link_poses(model, x)
+            .iter()
+            .zip(&model.links)
+            .map(|(world, link)| {
+                -link.mass_kg * gravity_z_m_s2 * (world * link.link_from_inertial).translation.z
+            })
+            .sum()
+    };
+    const STEP: f64 = 1e-6;
+    let mut dv = Vector6::zeros();
+    for c in 0..6 {
+        let mut d = Vector6::zeros();
+        d[c] = STEP;
+        dv[c] = (potential(&pose.offset_by(&d)) - potential(&pose.offset_by(&-d))) / (2.0 * STEP);
+    }
+    jacobian(&model.geometry, pose).transpose().lu().solve(&dv)
+}

@@ -11,6 +11,7 @@
 //! - [`setpoints`]: stages 2 and 3, inverse kinematics of every pose, the limit check
 //!   and the set-point table for the motion card;
 //! - [`card`]: stage 4, the motion card playing the set-points at its real interval;
+//! - [`physics`]: the physics twin, the rig as a rapier multibody with servo actuators;
 //! - [`calibrate`]: least-squares fit of the rig's geometry to reference IK cases;
 //! - [`regress`]: the thesis regressions, figure by figure.
 #![warn(missing_docs)]
@@ -19,6 +20,7 @@ pub mod calibrate;
 pub mod card;
 pub mod kinematics;
 pub mod model;
+pub mod physics;
 pub mod profile;
 pub mod regress;
 pub mod scenario;

@@ -1,0 +1,590 @@
+//! The physics twin: the closed-chain rig as a rapier (`rapier3d-f64`) multibody, built
+//! from the [`RigModel`] (no geometry typed twice).
+//!
+//! - The tree of the URDF becomes one multibody rooted at the fixed base: per leg the
+//!   active revolute, passive revolute and prismatic joints as rapier multibody joints,
+//!   and the tree leg's spherical joint (three revolutes meeting in a point in the URDF)
+//!   as one rapier spherical multibody joint, the massless links between them dropped.
+//! - The other two spherical closures are rapier impulse joints (a multibody is a
+//!   tree and refuses a loop).
+//! - Masses and inertias come from the URDF inertials; there are no colliders.
+//! - The six actuators apply explicit forces: the prismatic force along the leg on the
+//!   rod and its reaction on the housing at the same point, the revolute torque about
+//!   the active axis on the yoke (its reaction goes to the fixed base). So the applied
+//!   force is known, limited by the URDF effort, and reported.
+//!
+//! `rapier`'s math is glam's; conversions to nalgebra happen at this module's edge.
+
+use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
+use rapier3d_f64::glamx::{DMat3, DQuat, DVec3};
+use rapier3d_f64::prelude::*;
+
+use crate::kinematics::{self, JointState, Pose as PlatePose};
+use crate::model::{JointKind, RigModel};
+
+fn to_glam(v: &Vector3<f64>) -> DVec3 {
+    DVec3::new(v.x, v.y, v.z)
+}
+
+fn to_na(v: DVec3) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+fn pose_to_glam(iso: &Isometry3<f64>) -> rapier3d_f64::math::Pose {
+    let q = iso.rotation.quaternion();
+    rapier3d_f64::math::Pose::from_parts(
+        to_glam(&iso.translation.vector),
+        DQuat::from_xyzw(q.i, q.j, q.k, q.w),
+    )
+}
+
+fn pose_to_na(p: &rapier3d_f64::math::Pose) -> Isometry3<f64> {
+    let q = p.rotation;
+    Isometry3::from_parts(
+        to_na(p.translation).into(),
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)),
+    )
+}
+
+/// The rotation taking x̂ to `axis` (rapier's one-DOF joints act along or about the
+/// joint frame's x axis).
+fn x_to(axis: &Vector3<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::rotation_between(&Vector3::x(), axis).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+    })
+}
+
+/// Servo gains of the six actuators (PD on position, with the set-point's velocity as
+/// feed-forward in the D term).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ServoGains {
+    /// Prismatic stiffness (N/m) (default 47 600: a 20 Hz loop on 3 kg).
+    pub prismatic_kp_n_m: f64,
+    /// Prismatic damping (N·s/m) (default 530: ζ = 0.7).
+    pub prismatic_kd_n_s_m: f64,
+    /// Revolute stiffness (N·m/rad) (default 12 700: a 20 Hz loop on 0.8 kg·m²).
+    pub revolute_kp_nm_rad: f64,
+    /// Revolute damping (N·m·s/rad) (default 140: ζ = 0.7).
+    pub revolute_kd_nm_s_rad: f64,
+}
+
+impl Default for ServoGains {
+    fn default() -> Self {
+        Self {
+            prismatic_kp_n_m: 47_600.0,
+            prismatic_kd_n_s_m: 530.0,
+            revolute_kp_nm_rad: 12_700.0,
+            revolute_kd_nm_s_rad: 140.0,
+        }
+    }
+}
+
+/// Options of the simulated rig.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimOptions {
+    /// Time step (s) (default 1e-3).
+    pub dt_s: f64,
+    /// Gravity along Z (m/s²) (default −9.81).
+    pub gravity_m_s2: f64,
+    /// Servo gains.
+    pub gains: ServoGains,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            dt_s: 1e-3,
+            gravity_m_s2: -9.81,
+            gains: ServoGains::default(),
+        }
+    }
+}
+
+/// Why the rig could not be simulated.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum PhysicsError {
+    /// A bad option.
+    #[error("{option} = {value}: expected {expected}")]
+    BadOption {
+        /// The option.
+        option: &'static str,
+        /// Its value.
+        value: f64,
+        /// What is accepted.
+        expected: &'static str,
+    },
+    /// The start pose breaks a limit.
+    #[error("cannot assemble the rig at its start pose: {0}")]
+    Unreachable(#[from] kinematics::KinematicsError),
+    /// rapier refused a joint.
+    #[error("rapier refused the multibody joint `{joint}`")]
+    JointRefused {
+        /// URDF joint name.
+        joint: String,
+    },
+    /// The state went non-finite.
+    #[error("the simulation became non-finite at t = {time_s} s in {quantity}")]
+    NonFinite {
+        /// Time (s).
+        time_s: f64,
+        /// What went non-finite.
+        quantity: String,
+    },
+}
+
+/// One actuated joint in the simulation.
+#[derive(Clone, Debug)]
+struct Actuator {
+    /// Rapier bodies: the driven child and (for the prismatic) the reacting parent.
+    child: RigidBodyHandle,
+    parent: RigidBodyHandle,
+    multibody_joint: MultibodyJointHandle,
+    prismatic: bool,
+    effort: f64,
+    velocity_limit: f64,
+    /// Joint value at home (rad, or m of travel: zero).
+    home: f64,
+}
+
+/// What one step reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepReport {
+    /// Encoder positions of the actuated joints [Δd1 Δd2 Δd3 θ1 θ2 θ3] (m, rad, changes from home).
+    pub position: [f64; 6],
+    /// Encoder velocities (m/s, rad/s).
+    pub velocity: [f64; 6],
+    /// Force or torque each actuator applied this step (N, N·m), after limits.
+    pub effort: [f64; 6],
+    /// Which actuators were held at their effort limit this step.
+    pub effort_saturated: [bool; 6],
+    /// Which actuators were past their velocity limit this step.
+    pub velocity_saturated: [bool; 6],
+    /// Distance between the paired points of the two declared closures (m).
+    pub closure_gap_m: [f64; 2],
+}
+
+/// The simulated rig: the rapier world and the handles into it.
+pub struct SimRig {
+    world: PhysicsWorld,
+    /// rapier body of each model link (None for the massless links inside the ball).
+    bodies: Vec<Option<RigidBodyHandle>>,
+    plate: RigidBodyHandle,
+    actuators: Vec<Actuator>,
+    closures: Vec<(RigidBodyHandle, DVec3, DVec3)>,
+    options: SimOptions,
+    /// Simulated time (s).
+    pub time_s: f64,
+}
+
+impl SimRig {
+    /// Builds the rig from `model`, assembled at `start` (every closure satisfied).
+    pub fn new(
+        model: &RigModel,
+        start: &PlatePose,
+        options: SimOptions,
+    ) -> Result<Self, PhysicsError> {
+        if !(options.dt_s.is_finite() && options.dt_s > 0.0) {
+            return Err(PhysicsError::BadOption {
+                option: "dt_s",
+                value: options.dt_s,
+                expected: "a finite number > 0",
+            });
+        }
+        let g = &model.geometry;
+        let q = kinematics::inverse(g, start);
+        kinematics::check_limits(model, &q)?;
+
+        let mut world = PhysicsWorld::new();
+        world.gravity = DVec3::new(0.0, 0.0, options.gravity_m_s2);
+        world.integration_parameters.dt = options.dt_s;
+
+        // Links inside the tree leg's ball are dropped: their joints become one spherical joint.
+        let tree_rod = model.legs[model.tree_leg].rod_link;
+        let mut ball_joints = Vec::new();
+        let mut link = tree_rod;
+        while link != model.plate_link {
+            let k = model
+                .joints
+                .iter()
+                .position(|j| j.parent == link)
+                .expect("validated ball chain");
+            ball_joints.push(k);
+            link = model.joints[k].child;
+        }
+        let dropped: Vec<usize> = ball_joints[..ball_joints.len() - 1]
+            .iter()
+            .map(|&k| model.joints[k].child)
+            .collect();
+
+        let mut bodies = vec![None; model.links.len()];
+        for (i, l) in model.links.iter().enumerate() {
+            if dropped.contains(&i) {
+                continue;
+            }
+            let builder = if i == 0 {
+                RigidBodyBuilder::fixed()
+            } else {
+                RigidBodyBuilder::dynamic()
+            };
+            let r = l.link_from_inertial.rotation.to_rotation_matrix();
+            let inertia_in_link: Matrix3<f64> =
+                r.matrix() * l.inertia_kg_m2 * r.matrix().transpose();
+            let m = inertia_in_link;
+            let mprops = MassProperties::with_inertia_matrix(
+                to_glam(&l.link_from_inertial.translation.vector),
+                l.mass_kg,
+                DMat3::from_cols_array(&[
+                    m[(0, 0)],
+                    m[(1, 0)],
+                    m[(2, 0)],
+                    m[(0, 1)],
+                    m[(1, 1)],
+                    m[(2, 1)],
+                    m[(0, 2)],
+                    m[(1, 2)],
+                    m[(2, 2)],
+                ]),
+            );
+            bodies[i] = Some(
+                world.insert_body(builder.additional_mass_properties(mprops).can_sleep(false)),
+            );
+        }
+        let body = |i: usize| bodies[i].expect("kept link");
+
+        // Multibody joints in tree order.
+        let mut joint_handles = vec![None; model.joints.len()];
+        for (k, j) in model.joints.iter().enumerate() {
+            if ball_joints.contains(&k) {
+                continue;
+            }
+            let align = Isometry3::from_parts(Vector3::zeros().into(), x_to(&j.axis));
+            let mask = match j.kind {
+                JointKind::Revolute => JointAxesMask::LOCKED_REVOLUTE_AXES,
+                JointKind::Prismatic => JointAxesMask::LOCKED_PRISMATIC_AXES,
+                JointKind::Fixed => JointAxesMask::LOCKED_FIXED_AXES,
+            };
+            let joint = GenericJointBuilder::new(mask)
+                .local_frame1(pose_to_glam(&(j.parent_from_joint * align)))
+                .local_frame2(pose_to_glam(&align))
+                .build();
+            joint_handles[k] = Some(
+                world
+                    .insert_multibody_joint(body(j.parent), body(j.child), joint)
+                    .ok_or_else(|| PhysicsError::JointRefused {
+                        joint: j.name.clone(),
+                    })?,
+            );
+        }
+        // The tree leg's ball: rod → plate.
+        let rod_from_plate = ball_joints.iter().fold(Isometry3::identity(), |acc, &k| {
+            acc * model.joints[k].parent_from_joint
+        });
+        let ball_centre = model.joints[ball_joints[0]].parent_from_joint;
+        let ball = GenericJointBuilder::new(JointAxesMask::LOCKED_SPHERICAL_AXES)
+            .local_frame1(pose_to_glam(&ball_centre))
+            .local_frame2(pose_to_glam(&(rod_from_plate.inverse() * ball_centre)))
+            .build();
+        let ball_handle = world
+            .insert_multibody_joint(body(tree_rod), body(model.plate_link), ball)
+            .ok_or_else(|| PhysicsError::JointRefused {
+                joint: model.joints[ball_joints[0]].name.clone(),
+            })?;
+
+        // The declared closures as impulse joints.
+        let plate = body(model.plate_link);
+        let mut closures = Vec::new();
+        for c in &model.closures {
+            let joint = SphericalJointBuilder::new()
+                .local_anchor1(to_glam(&c.point_on_rod_m))
+                .local_anchor2(to_glam(&c.point_on_plate_m));
+            world.insert_impulse_joint(body(c.rod_link), plate, joint);
+            closures.push((
+                body(c.rod_link),
+                to_glam(&c.point_on_rod_m),
+                to_glam(&c.point_on_plate_m),
+            ));
+        }
+
+        // Actuators in q order: three prismatics, then three active revolutes.
+        let find = |name: &str| {
+            model
+                .joints
+                .iter()
+                .position(|j| j.name == name)
+                .expect("leg joints exist")
+        };
+        let mut actuators = Vec::new();
+        for prismatic in [true, false] {
+            for leg in &model.legs {
+                let limit = if prismatic {
+                    &leg.prismatic
+                } else {
+                    &leg.active
+                };
+                let k = find(&limit.joint);
+                let j = &model.joints[k];
+                actuators.push(Actuator {
+                    child: body(j.child),
+                    parent: body(j.parent),
+                    multibody_joint: joint_handles[k]
+                        .expect("actuated joints are multibody joints"),
+                    prismatic,
+                    effort: limit.effort,
+                    velocity_limit: limit.velocity,
+                    home: 0.0,
+                });
+            }
+        }
+
+        let mut rig = Self {
+            world,
+            bodies,
+            plate,
+            actuators,
+            closures,
+            options,
+            time_s: 0.0,
+        };
+        rig.assemble(model, &q, start, &joint_handles, ball_handle);
+        // rapier gives angular DOFs a default damping of 0.1; the rig's passive joints
+        // have none modelled, and the servos set their own.
+        if let Some((mb, _)) = rig.world.multibody_joints.get_mut(ball_handle) {
+            mb.damping_mut().fill(0.0);
+        }
+        Ok(rig)
+    }
+
+    /// Sets every multibody coordinate from the IK of `start`, so that the closures
+    /// start satisfied.
+    fn assemble(
+        &mut self,
+        model: &RigModel,
+        q: &JointState,
+        start: &PlatePose,
+        joint_handles: &[Option<MultibodyJointHandle>],
+        ball: MultibodyJointHandle,
+    ) {
+        let home = kinematics::inverse(&model.geometry, &model.geometry.home);
+        let find = |name: &str| {
+            model
+                .joints
+                .iter()
+                .position(|j| j.name == name)
+                .expect("leg joints exist")
+        };
+        let mut values = Vec::new();
+        for (i, leg) in model.legs.iter().enumerate() {
+            values.push((find(&leg.active.joint), q.theta_rad[i]));
+            values.push((find(&leg.passive.joint), q.passive_rad[i]));
+            values.push((
+                find(&leg.prismatic.joint),
+                q.leg_length_m[i] - home.leg_length_m[i],
+            ));
+        }
+        for (k, value) in values {
+            let handle = joint_handles[k].expect("leg joints are multibody joints");
+            if let Some((mb, link)) = self.world.multibody_joints.get_mut(handle)
+                && let Some(l) = mb.link_mut(link)
+            {
+                l.joint.apply_displacement(&[value]);
+            }
+        }
+        self.forward_kinematics(ball);
+        // The ball: the rotation that puts the plate at the start attitude.
+        let plate_target = Isometry3::from_parts(
+            start.position_m.into(),
+            UnitQuaternion::from_rotation_matrix(&start.rotation()),
+        );
+        if let Some((mb, link)) = self.world.multibody_joints.get_mut(ball) {
+            let l = mb.link(link).expect("ball link");
+            let parent = mb
+                .link(l.parent_id().expect("ball has a parent"))
+                .expect("parent link");
+            let world_from_rod = pose_to_na(parent.local_to_world());
+            let data = l.joint.data;
+            let frame1 = pose_to_na(&data.local_frame1);
+            let frame2 = pose_to_na(&data.local_frame2);
+            let rod_from_plate = world_from_rod.inverse() * plate_target;
+            let joint_rot = (frame1.inverse() * rod_from_plate * frame2).rotation;
+            let current = pose_to_na(&rapier3d_f64::math::Pose::from_rotation(
+                l.joint.joint_rot(),
+            ))
+            .rotation;
+            let delta = (joint_rot * current.inverse()).scaled_axis();
+            if let Some(l) = mb.link_mut(link) {
+                l.joint.apply_displacement(&[delta.x, delta.y, delta.z]);
+            }
+        }
+        self.forward_kinematics(ball);
+    }
+
+    fn forward_kinematics(&mut self, any_joint: MultibodyJointHandle) {
+        let bodies = &mut self.world.bodies;
+        if let Some((mb, _)) = self.world.multibody_joints.get_mut(any_joint) {
+            mb.forward_kinematics(bodies, false);
+            mb.update_rigid_bodies(bodies, true);
+        }
+    }
+
+    /// The plate's simulated pose.
+    pub fn plate_pose(&self) -> PlatePose {
+        let iso = pose_to_na(self.world.bodies[self.plate].position());
+        let (roll, pitch, yaw) = iso.rotation.euler_angles();
+        PlatePose {
+            position_m: iso.translation.vector,
+            roll_rad: roll,
+            pitch_rad: pitch,
+            yaw_rad: yaw,
+        }
+    }
+
+    /// `world_from_link` of model link `i`, for links the simulation keeps.
+    pub fn link_pose(&self, i: usize) -> Option<Isometry3<f64>> {
+        self.bodies
+            .get(i)
+            .copied()
+            .flatten()
+            .map(|h| pose_to_na(self.world.bodies[h].position()))
+    }
+
+    /// Gap of each declared closure (m).
+    pub fn closure_gaps(&self) -> [f64; 2] {
+        let plate = self.world.bodies[self.plate].position();
+        let mut out = [0.0; 2];
+        for (o, (rod, on_rod, on_plate)) in out.iter_mut().zip(&self.closures) {
+            let a = self.world.bodies[*rod].position().transform_point(*on_rod);
+            let b = plate.transform_point(*on_plate);
+            *o = (a - b).length();
+        }
+        out
+    }
+
+    fn encoder(&self, a: &Actuator) -> (f64, f64) {
+        let (mb, link) = self
+            .world
+            .multibody_joints
+            .get(a.multibody_joint)
+            .expect("actuator joint");
+        let l = mb.link(link).expect("actuator link");
+        let coords = l.joint.coords();
+        let position = if a.prismatic { coords[0] } else { coords[3] };
+        let velocity = mb.joint_velocity(l)[0];
+        (position - a.home, velocity)
+    }
+
+    /// One step: the servos drive toward `setpoint` (with `setpoint_velocity` as
+    /// feed-forward), then rapier steps.
+    ///
+    /// Each servo is a PD law f = Kp (q_sp − q) + Kd (q̇_sp − q̇), made implicit with
+    /// rapier's multibody joint spring (stiffness Kp, rest q_sp, backward Euler) and
+    /// joint damping (Kd), plus the explicit feed-forward force Kd q̇_sp; so a stiff servo
+    /// on a light link stays stable. The force it applied is then known exactly:
+    /// f = Kp (q_sp − q⁺) + Kd (q̇_sp − q̇⁺) at the end of the step. When the law would
+    /// exceed the URDF effort, the servo instead applies the effort limit explicitly;
+    /// past the velocity limit it stops pushing further. Both are counted.
+    pub fn step(
+        &mut self,
+        setpoint: &[f64; 6],
+        setpoint_velocity: &[f64; 6],
+    ) -> Result<StepReport, PhysicsError> {
+        let gains = self.options.gains;
+        let dt = self.options.dt_s;
+        let mut report = StepReport {
+            position: [0.0; 6],
+            velocity: [0.0; 6],
+            effort: [0.0; 6],
+            effort_saturated: [false; 6],
+            velocity_saturated: [false; 6],
+            closure_gap_m: [0.0; 2],
+        };
+        for (_, rb) in self.world.bodies.iter_mut() {
+            rb.reset_forces(false);
+        }
+        // Per actuator: Some(explicit effort) when the implicit law is off this step.
+        let mut explicit = [None; 6];
+        for c in 0..self.actuators.len() {
+            let a = self.actuators[c].clone();
+            let (q, v) = self.encoder(&a);
+            let (kp, kd) = self.gains_of(&a, &gains);
+            let predicted = kp * (setpoint[c] - q - dt * v) + kd * (setpoint_velocity[c] - v);
+            let mut drive = None;
+            if v.abs() > a.velocity_limit && predicted * v > 0.0 {
+                report.velocity_saturated[c] = true;
+                drive = Some(0.0);
+            } else if predicted.abs() > a.effort {
+                report.effort_saturated[c] = true;
+                drive = Some(predicted.signum() * a.effort);
+            }
+            explicit[c] = drive;
+            let axis_index = if a.prismatic { 0 } else { 3 };
+            let (mb, link) = self
+                .world
+                .multibody_joints
+                .get_mut(a.multibody_joint)
+                .expect("actuator joint");
+            let dof = mb.link(link).expect("link").assembly_id();
+            let (k, d) = if drive.is_some() {
+                (0.0, 0.0)
+            } else {
+                (kp, kd)
+            };
+            mb.damping_mut()[dof] = d;
+            if let Some(l) = mb.link_mut(link) {
+                l.joint.set_spring(axis_index, k, setpoint[c] + a.home);
+            }
+            let force = drive.unwrap_or(kd * setpoint_velocity[c]);
+            self.apply_joint_force(&a, force);
+        }
+        self.world.step();
+        self.time_s += dt;
+        for c in 0..self.actuators.len() {
+            let a = self.actuators[c].clone();
+            let (q, v) = self.encoder(&a);
+            let (kp, kd) = self.gains_of(&a, &gains);
+            report.position[c] = q;
+            report.velocity[c] = v;
+            report.effort[c] =
+                explicit[c].unwrap_or(kp * (setpoint[c] - q) + kd * (setpoint_velocity[c] - v));
+        }
+        report.closure_gap_m = self.closure_gaps();
+        let pose = self.plate_pose().to_vector();
+        if let Some(k) = (0..6).find(|&k| !pose[k].is_finite()) {
+            return Err(PhysicsError::NonFinite {
+                time_s: self.time_s,
+                quantity: format!("plate pose component {k}"),
+            });
+        }
+        Ok(report)
+    }
+
+    fn gains_of(&self, a: &Actuator, gains: &ServoGains) -> (f64, f64) {
+        if a.prismatic {
+            (gains.prismatic_kp_n_m, gains.prismatic_kd_n_s_m)
+        } else {
+            (gains.revolute_kp_nm_rad, gains.revolute_kd_nm_s_rad)
+        }
+    }
+
+    /// Applies a generalized force on an actuated joint as body forces: along the
+    /// prismatic axis on the child and its reaction on the parent at the same point, or
+    /// a torque about the revolute axis on the child and its reaction on the parent.
+    fn apply_joint_force(&mut self, a: &Actuator, effort: f64) {
+        let child_pose = *self.world.bodies[a.child].position();
+        let (mb, link) = self
+            .world
+            .multibody_joints
+            .get(a.multibody_joint)
+            .expect("actuator joint");
+        // The joint frame's x axis is the joint axis (see `x_to`).
+        let world_frame = child_pose * mb.link(link).expect("link").joint.data.local_frame2;
+        let axis = world_frame.rotation * DVec3::X;
+        if a.prismatic {
+            let point = world_frame.translation;
+            self.world.bodies[a.child].add_force_at_point(axis * effort, point, true);
+            self.world.bodies[a.parent].add_force_at_point(-axis * effort, point, true);
+        } else {
+            self.world.bodies[a.child].add_torque(axis * effort, true);
+            self.world.bodies[a.parent].add_torque(-axis * effort, true);
+        }
+    }
+}

@@ -1,0 +1,131 @@
+//! The physics twin (module `twin::physics`): the closed-chain rig as a rapier
+//! multibody built from the URDF. It assembles at any reachable pose with every
+//! closure met; held still under gravity its settled actuator forces equal an
+//! independent virtual-work analysis of the whole mechanism (DIGEST §5's
+//! Jᵀτ = generalized gravity, eqs. 3.36–3.41); the forward kinematics of its simulated
+//! encoders reproduces its simulated plate; and bad options are refused before any step.
+
+mod common;
+
+use nalgebra::Vector6;
+use twin::kinematics;
+use twin::model::RigModel;
+use twin::physics::{PhysicsError, SimOptions, SimRig};
+
+/// The URDF writes its numbers to 1e-9, so closures meet to about that at assembly.
+const ASSEMBLY_GAP_M: f64 = 1e-8;
+/// The targets.
+const CLOSURE_GAP_M: f64 = 1e-6;
+const FK_CONSISTENCY_M: f64 = 1e-6;
+const STATIC_RELATIVE: f64 = 0.01;
+
+fn setpoint(model: &RigModel, pose: &kinematics::Pose) -> [f64; 6] {
+    let g = &model.geometry;
+    let (home, q) = (
+        kinematics::inverse(g, &g.home),
+        kinematics::inverse(g, pose),
+    );
+    let mut sp = [0.0; 6];
+    for i in 0..3 {
+        sp[i] = q.leg_length_m[i] - home.leg_length_m[i];
+        sp[i + 3] = q.theta_rad[i];
+    }
+    sp
+}
+
+fn displaced(model: &RigModel) -> kinematics::Pose {
+    model
+        .geometry
+        .home
+        .offset_by(&Vector6::new(0.02, -0.01, 0.03, 0.05, -0.03, 0.04))
+}
+
+#[test]
+fn assembles_with_every_closure_met() {
+    let model = common::sp100d();
+    for start in [model.geometry.home, displaced(&model)] {
+        let rig = SimRig::new(&model, &start, SimOptions::default()).unwrap();
+        let gaps = rig.closure_gaps();
+        assert!(gaps.iter().all(|&g| g <= ASSEMBLY_GAP_M), "{gaps:?}");
+        let error = (rig.plate_pose().to_vector() - start.to_vector()).amax();
+        assert!(
+            error < 1e-12,
+            "plate assembled {error:e} from the start pose"
+        );
+    }
+}
+
+#[test]
+fn static_equilibrium_matches_virtual_work() {
+    let model = common::sp100d();
+    for start in [model.geometry.home, displaced(&model)] {
+        let mut rig = SimRig::new(&model, &start, SimOptions::default()).unwrap();
+        let sp = setpoint(&model, &start);
+        let mut last = None;
+        for _ in 0..2000 {
+            last = Some(rig.step(&sp, &[0.0; 6]).unwrap());
+        }
+        let report = last.unwrap();
+        assert!(
+            report.closure_gap_m.iter().all(|&g| g <= CLOSURE_GAP_M),
+            "{:?}",
+            report.closure_gap_m
+        );
+        let settled = rig.plate_pose();
+        let expected = kinematics::static_actuator_forces(&model, &settled, -9.81).unwrap();
+        // Forces in N and torques in N·m are each compared against the largest of their kind.
+        let scale = [
+            expected.rows(0, 3).amax(),
+            expected.rows(3, 3).amax().max(1e-3),
+        ];
+        for c in 0..6 {
+            let error = (report.effort[c] - expected[c]).abs() / scale[c / 3];
+            assert!(
+                error <= STATIC_RELATIVE,
+                "actuator {c}: sim {} vs virtual work {}",
+                report.effort[c],
+                expected[c]
+            );
+        }
+        // FK of the encoders gives the simulated plate.
+        let g = &model.geometry;
+        let home = kinematics::inverse(g, &g.home);
+        let mut q = home.q();
+        for c in 0..6 {
+            q[c] = report.position[c] + if c < 3 { home.leg_length_m[c] } else { 0.0 };
+        }
+        let fk = kinematics::forward(g, &q, &settled).unwrap();
+        let error = (fk.pose.position_m - settled.position_m).norm();
+        assert!(
+            error <= FK_CONSISTENCY_M,
+            "FK of the encoders is {error:e} m from the plate"
+        );
+    }
+}
+
+#[test]
+fn bad_options_and_unreachable_starts_are_refused() {
+    let model = common::sp100d();
+    let home = model.geometry.home;
+    for dt in [0.0, -1e-3, f64::NAN] {
+        let err = SimRig::new(
+            &model,
+            &home,
+            SimOptions {
+                dt_s: dt,
+                ..Default::default()
+            },
+        )
+        .err()
+        .unwrap();
+        assert!(
+            matches!(err, PhysicsError::BadOption { option: "dt_s", .. }),
+            "{err}"
+        );
+    }
+    let far = home.offset_by(&Vector6::new(0.0, 0.0, -0.2, 0.0, 0.0, 0.0));
+    let err = SimRig::new(&model, &far, SimOptions::default())
+        .err()
+        .unwrap();
+    assert!(err.to_string().contains("leg1_prismatic"), "{err}");
+}
