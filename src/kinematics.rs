@@ -77,7 +77,7 @@ impl JointState {
 }
 
 /// A kinematics failure.
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Clone, Debug, thiserror::Error, PartialEq)]
 pub enum KinematicsError {
     /// Newton–Raphson did not bring the joint residual below tolerance.
     #[error(

@@ -86,6 +86,12 @@ pub struct SimOptions {
     pub dt_s: f64,
     /// Gravity along Z (m/s²) (default −9.81).
     pub gravity_m_s2: f64,
+    /// rapier solver iterations (substeps) per step (default 2: with the closure
+    /// projection it holds the settled actuator forces within 0.7 % of virtual work at
+    /// 48 µs a step; 1 is 28 µs and half as accurate in motion, 8 is 174 µs).
+    pub solver_iterations: usize,
+    /// Project the open legs back onto the plate after every step (default true).
+    pub project_closures: bool,
     /// Servo gains.
     pub gains: ServoGains,
 }
@@ -95,13 +101,15 @@ impl Default for SimOptions {
         Self {
             dt_s: 1e-3,
             gravity_m_s2: -9.81,
+            solver_iterations: 2,
+            project_closures: true,
             gains: ServoGains::default(),
         }
     }
 }
 
 /// Why the rig could not be simulated.
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Clone, Debug, thiserror::Error, PartialEq)]
 pub enum PhysicsError {
     /// A bad option.
     #[error("{option} = {value}: expected {expected}")]
@@ -161,6 +169,34 @@ pub struct StepReport {
     pub velocity_saturated: [bool; 6],
     /// Distance between the paired points of the two declared closures (m).
     pub closure_gap_m: [f64; 2],
+    /// The plate's motion over this step.
+    pub plate: PlateMotion,
+}
+
+/// The plate's motion at the end of a step, for reading acceleration at any point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlateMotion {
+    /// Centre of mass, world frame (m).
+    pub com_m: Vector3<f64>,
+    /// Linear acceleration of the centre of mass over the step, (v⁺ − v)/dt, world axes (m/s²).
+    pub com_accel_m_s2: Vector3<f64>,
+    /// Angular velocity at the end of the step, world axes (rad/s).
+    pub angvel_rad_s: Vector3<f64>,
+    /// Angular acceleration over the step, (ω⁺ − ω)/dt, world axes (rad/s²).
+    pub ang_accel_rad_s2: Vector3<f64>,
+    /// `world_from_plate` at the end of the step.
+    pub world_from_plate: Isometry3<f64>,
+}
+
+impl PlateMotion {
+    /// Acceleration of the plate point `p_plate` (plate frame, m), world axes:
+    /// a_P = a_C + α × r + ω × (ω × r), r from the centre of mass to P.
+    pub fn accel_at(&self, p_plate: &Vector3<f64>) -> Vector3<f64> {
+        let r = (self.world_from_plate * nalgebra::Point3::from(*p_plate)).coords - self.com_m;
+        self.com_accel_m_s2
+            + self.ang_accel_rad_s2.cross(&r)
+            + self.angvel_rad_s.cross(&self.angvel_rad_s.cross(&r))
+    }
 }
 
 /// The simulated rig: the rapier world and the handles into it.
@@ -172,6 +208,13 @@ pub struct SimRig {
     actuators: Vec<Actuator>,
     closures: Vec<(RigidBodyHandle, DVec3, DVec3)>,
     options: SimOptions,
+    /// The model's geometry, for the closure projection.
+    geometry: crate::model::Geometry,
+    /// Per leg that the tree leaves open: (leg index, its active, passive and prismatic
+    /// multibody joints).
+    open_legs: Vec<(usize, [MultibodyJointHandle; 3])>,
+    /// Leg lengths at home (m).
+    home_length_m: [f64; 3],
     /// Simulated time (s).
     pub time_s: f64,
 }
@@ -197,6 +240,14 @@ impl SimRig {
         let mut world = PhysicsWorld::new();
         world.gravity = DVec3::new(0.0, 0.0, options.gravity_m_s2);
         world.integration_parameters.dt = options.dt_s;
+        if options.solver_iterations == 0 {
+            return Err(PhysicsError::BadOption {
+                option: "solver_iterations",
+                value: 0.0,
+                expected: "at least 1",
+            });
+        }
+        world.integration_parameters.num_solver_iterations = options.solver_iterations;
 
         // Links inside the tree leg's ball are dropped: their joints become one spherical joint.
         let tree_rod = model.legs[model.tree_leg].rod_link;
@@ -336,6 +387,24 @@ impl SimRig {
             }
         }
 
+        let open_legs = (0..3)
+            .filter(|&i| i != model.tree_leg)
+            .map(|i| {
+                let leg = &model.legs[i];
+                let handle = |name: &str| {
+                    joint_handles[find(name)].expect("leg joints are multibody joints")
+                };
+                (
+                    i,
+                    [
+                        handle(&leg.active.joint),
+                        handle(&leg.passive.joint),
+                        handle(&leg.prismatic.joint),
+                    ],
+                )
+            })
+            .collect();
+        let home_length_m = kinematics::inverse(g, &g.home).leg_length_m;
         let mut rig = Self {
             world,
             bodies,
@@ -343,6 +412,9 @@ impl SimRig {
             actuators,
             closures,
             options,
+            geometry: g.clone(),
+            open_legs,
+            home_length_m,
             time_s: 0.0,
         };
         rig.assemble(model, &q, start, &joint_handles, ball_handle);
@@ -447,6 +519,25 @@ impl SimRig {
             .map(|h| pose_to_na(self.world.bodies[h].position()))
     }
 
+    /// The plate's centre-of-mass velocity and angular velocity, world axes.
+    fn plate_velocity(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let rb = &self.world.bodies[self.plate];
+        (to_na(rb.linvel()), to_na(rb.angvel()))
+    }
+
+    /// The plate's pose, centre of mass and angular velocity now (accelerations zero:
+    /// [`SimRig::step`] fills them in).
+    fn plate_motion(&self) -> PlateMotion {
+        let rb = &self.world.bodies[self.plate];
+        PlateMotion {
+            com_m: to_na(rb.center_of_mass()),
+            com_accel_m_s2: Vector3::zeros(),
+            angvel_rad_s: to_na(rb.angvel()),
+            ang_accel_rad_s2: Vector3::zeros(),
+            world_from_plate: pose_to_na(rb.position()),
+        }
+    }
+
     /// Gap of each declared closure (m).
     pub fn closure_gaps(&self) -> [f64; 2] {
         let plate = self.world.bodies[self.plate].position();
@@ -496,9 +587,12 @@ impl SimRig {
             effort_saturated: [false; 6],
             velocity_saturated: [false; 6],
             closure_gap_m: [0.0; 2],
+            plate: self.plate_motion(),
         };
+        let before = self.plate_velocity();
         for (_, rb) in self.world.bodies.iter_mut() {
             rb.reset_forces(false);
+            rb.reset_torques(false);
         }
         // Per actuator: Some(explicit effort) when the implicit law is off this step.
         let mut explicit = [None; 6];
@@ -537,6 +631,9 @@ impl SimRig {
         }
         self.world.step();
         self.time_s += dt;
+        if self.options.project_closures {
+            self.project_closures();
+        }
         for c in 0..self.actuators.len() {
             let a = self.actuators[c].clone();
             let (q, v) = self.encoder(&a);
@@ -547,6 +644,10 @@ impl SimRig {
                 explicit[c].unwrap_or(kp * (setpoint[c] - q) + kd * (setpoint_velocity[c] - v));
         }
         report.closure_gap_m = self.closure_gaps();
+        let after = self.plate_velocity();
+        report.plate = self.plate_motion();
+        report.plate.com_accel_m_s2 = (after.0 - before.0) / dt;
+        report.plate.ang_accel_rad_s2 = (after.1 - before.1) / dt;
         let pose = self.plate_pose().to_vector();
         if let Some(k) = (0..6).find(|&k| !pose[k].is_finite()) {
             return Err(PhysicsError::NonFinite {
@@ -555,6 +656,41 @@ impl SimRig {
             });
         }
         Ok(report)
+    }
+
+    /// Post-step projection onto the closure constraints: the plate's pose is kept
+    /// (the tree leg carries it), and the joints of each leg the tree leaves open are
+    /// set to the inverse kinematics of that pose (eqs. 2.6, 2.7 with the passive
+    /// angle), which puts the positions exactly on the constraint manifold.
+    ///
+    /// Velocities are left to rapier's impulse solve: also projecting them onto the
+    /// tangent space (q̇ = J Ẋ) was measured to double the error of the settled
+    /// actuator forces against virtual work, by discarding the solver's
+    /// constraint-force history each step.
+    fn project_closures(&mut self) {
+        let pose = self.plate_pose();
+        let q = kinematics::inverse(&self.geometry, &pose);
+        let mut any = None;
+        for (i, handles) in self.open_legs.clone() {
+            // (position, coordinate index: 3 = about x, 0 = along x).
+            let targets = [
+                (q.theta_rad[i], 3),
+                (q.passive_rad[i], 3),
+                (q.leg_length_m[i] - self.home_length_m[i], 0),
+            ];
+            for (handle, (position, axis)) in handles.iter().zip(targets) {
+                if let Some((mb, link)) = self.world.multibody_joints.get_mut(*handle) {
+                    let current = mb.link(link).expect("link").joint.coords()[axis];
+                    if let Some(l) = mb.link_mut(link) {
+                        l.joint.apply_displacement(&[position - current]);
+                    }
+                }
+                any = Some(*handle);
+            }
+        }
+        if let Some(handle) = any {
+            self.forward_kinematics(handle);
+        }
     }
 
     fn gains_of(&self, a: &Actuator, gains: &ServoGains) -> (f64, f64) {
@@ -586,5 +722,86 @@ impl SimRig {
             self.world.bodies[a.child].add_torque(axis * effort, true);
             self.world.bodies[a.parent].add_torque(-axis * effort, true);
         }
+    }
+}
+
+/// One simulated step of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimSample {
+    /// Time at the end of the step (s).
+    pub time_s: f64,
+    /// The card's set-point the servos followed (changes from home).
+    pub setpoint: [f64; 6],
+    /// What the step reported.
+    pub report: StepReport,
+    /// The plate's simulated pose.
+    pub plate: PlatePose,
+}
+
+/// A simulated run; `error` is set when the run stopped early, and `samples` keeps
+/// everything computed until then.
+#[derive(Clone, Debug)]
+pub struct SimRun {
+    /// Every step.
+    pub samples: Vec<SimSample>,
+    /// Why the run stopped early, if it did.
+    pub error: Option<PhysicsError>,
+}
+
+impl SimRun {
+    /// Largest closure gap over the run (m).
+    pub fn max_closure_gap_m(&self) -> f64 {
+        self.samples
+            .iter()
+            .flat_map(|s| s.report.closure_gap_m)
+            .fold(0.0, f64::max)
+    }
+
+    /// Steps at which each actuator hit its effort or velocity limit.
+    pub fn saturated_steps(&self) -> [usize; 6] {
+        let mut out = [0; 6];
+        for s in &self.samples {
+            for (c, o) in out.iter_mut().enumerate() {
+                *o += usize::from(s.report.effort_saturated[c] || s.report.velocity_saturated[c]);
+            }
+        }
+        out
+    }
+}
+
+/// Runs `rig` for `duration_s`, its servos following `card` (set-point velocity by a
+/// central difference of the card's output).
+pub fn simulate(rig: &mut SimRig, card: &crate::card::Card, duration_s: f64) -> SimRun {
+    let dt = rig.options.dt_s;
+    let steps = (duration_s / dt).round() as usize;
+    let mut samples = Vec::with_capacity(steps);
+    const DIFF_S: f64 = 1e-6;
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let setpoint = card.setpoint(t);
+        let (ahead, behind) = (
+            card.setpoint(t + DIFF_S),
+            card.setpoint((t - DIFF_S).max(0.0)),
+        );
+        let span = t + DIFF_S - (t - DIFF_S).max(0.0);
+        let velocity: [f64; 6] = std::array::from_fn(|c| (ahead[c] - behind[c]) / span);
+        match rig.step(&setpoint, &velocity) {
+            Ok(report) => samples.push(SimSample {
+                time_s: rig.time_s,
+                setpoint,
+                report,
+                plate: rig.plate_pose(),
+            }),
+            Err(error) => {
+                return SimRun {
+                    samples,
+                    error: Some(error),
+                };
+            }
+        }
+    }
+    SimRun {
+        samples,
+        error: None,
     }
 }

@@ -73,10 +73,16 @@ fn static_equilibrium_matches_virtual_work() {
         );
         let settled = rig.plate_pose();
         let expected = kinematics::static_actuator_forces(&model, &settled, -9.81).unwrap();
-        // Forces in N and torques in N·m are each compared against the largest of their kind.
+        // Forces are compared with the largest leg force; torques with the largest of the
+        // torques and the moment of that force over the plate's radius (at home the
+        // torques vanish by symmetry, so they cannot be their own scale).
+        let force = expected.rows(0, 3).amax();
         let scale = [
-            expected.rows(0, 3).amax(),
-            expected.rows(3, 3).amax().max(1e-3),
+            force,
+            expected
+                .rows(3, 3)
+                .amax()
+                .max(force * model.geometry.characteristic_length_m),
         ];
         for c in 0..6 {
             let error = (report.effort[c] - expected[c]).abs() / scale[c / 3];
@@ -128,4 +134,66 @@ fn bad_options_and_unreachable_starts_are_refused() {
         .err()
         .unwrap();
     assert!(err.to_string().contains("leg1_prismatic"), "{err}");
+}
+
+/// The fidelity run of the issue: the thesis's mixed six-axis motion (Fig. 6.2: 1000 cos 10t
+/// mm/s² on each axis, 20 sin 10t °/s on each Euler rate, from rest at home, 10 s)
+/// through the set-point pipeline and the motion card, on the physics twin.
+#[test]
+fn mixed_six_axis_motion_keeps_the_closures_and_fk_consistent() {
+    use twin::{card::Card, physics, profile, scenario::Scenario, setpoints};
+    let model = common::sp100d();
+    let g = &model.geometry;
+    let s = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
+    let trajectory = profile::integrate(&s.profile, &g.home).unwrap();
+    let plan = setpoints::plan(&model, &trajectory, s.controller.contour_interval_s);
+    let card = Card::new(&plan.setpoints, &s.controller);
+    let mut rig = SimRig::new(&model, &g.home, SimOptions::default()).unwrap();
+    let run = physics::simulate(&mut rig, &card, s.profile.duration_s);
+    assert!(run.error.is_none(), "{:?}", run.error);
+    assert_eq!(run.samples.len(), 10_000);
+    assert!(
+        run.max_closure_gap_m() <= CLOSURE_GAP_M,
+        "closure gap {:e} m",
+        run.max_closure_gap_m()
+    );
+    assert_eq!(
+        run.saturated_steps(),
+        [0; 6],
+        "stiff servos within their limits"
+    );
+    let home = kinematics::inverse(g, &g.home);
+    for sample in run.samples.iter().step_by(100) {
+        let mut q = home.q();
+        for c in 0..6 {
+            q[c] = sample.report.position[c] + if c < 3 { home.leg_length_m[c] } else { 0.0 };
+        }
+        let fk = kinematics::forward(g, &q, &sample.plate).unwrap();
+        let error = (fk.pose.position_m - sample.plate.position_m).norm();
+        assert!(
+            error <= FK_CONSISTENCY_M,
+            "t = {}: FK of the encoders {error:e} m from the plate",
+            sample.time_s
+        );
+    }
+}
+
+/// Noise floor of the plate-acceleration readout: held still, the plate's acceleration
+/// at an offset point reads zero to well under the issue's 1e-4 m/s² RMS.
+#[test]
+fn plate_acceleration_noise_floor_at_rest() {
+    const NOISE_FLOOR_M_S2: f64 = 1e-4;
+    let model = common::sp100d();
+    let mut rig = SimRig::new(&model, &model.geometry.home, SimOptions::default()).unwrap();
+    let sensor = nalgebra::Vector3::new(0.05, 0.02, 0.03);
+    let (mut sum, mut n) = (0.0, 0);
+    for k in 0..3000 {
+        let r = rig.step(&[0.0; 6], &[0.0; 6]).unwrap();
+        if k >= 1000 {
+            sum += r.plate.accel_at(&sensor).norm_squared();
+            n += 1;
+        }
+    }
+    let rms = (sum / n as f64).sqrt();
+    assert!(rms <= NOISE_FLOOR_M_S2, "rms {rms:e} m/s²");
 }
