@@ -1,4 +1,4 @@
-//! One physics step of the rig at dt = 1 ms, closure projection and servo update
+//! One physics step of the rig at dt = 1 ms with the default options, servo update
 //! included (target ≤ 50 µs), on the mixed six-axis motion. Run with
 //! `cargo bench --bench physics`.
 

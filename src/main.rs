@@ -9,8 +9,10 @@ use nalgebra::Vector6;
 use serde_json::json;
 
 use twin::calibrate;
+use twin::card::Card;
 use twin::kinematics::{self, MAX_CONDITION_NUMBER};
 use twin::model::RigModel;
+use twin::physics::{self, SimRig};
 use twin::profile::{self, Trajectory};
 use twin::regress;
 use twin::scenario::Scenario;
@@ -72,11 +74,20 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Run a scenario on the physics twin (stages 1–4 and the simulated rig) and print
+    /// its fidelity: closure gap, FK consistency, tracking, saturation.
+    Sim {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+    },
     /// Run every thesis regression; exits non-zero if any check fails.
     Regress {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
+        /// The chapter-3 simulation model (Fig. 3.3(b)).
+        #[arg(long, default_value = "models/thesis_ch3.urdf")]
+        ch3_model: PathBuf,
     },
 }
 
@@ -277,8 +288,9 @@ fn calibrate_cmd(model: &RigModel, cases_path: &Path, as_json: bool) -> Result<(
     Ok(())
 }
 
-fn regress_cmd(model: &RigModel, as_json: bool) -> Result<bool> {
-    let rows = regress::chapter2(model)?;
+fn regress_cmd(model: &RigModel, ch3_model: &RigModel, as_json: bool) -> Result<bool> {
+    let mut rows = regress::chapter2(model)?;
+    rows.extend(regress::chapter3(ch3_model)?);
     if as_json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
@@ -401,6 +413,90 @@ fn export_cmd(model: &RigModel, path: &Path, out: &Path) -> Result<()> {
     Ok(())
 }
 
+fn sim_cmd(model: &RigModel, path: &Path) -> Result<bool> {
+    let (scenario, trajectory, plan) = plan_scenario(model, path)?;
+    if let Some(first) = plan.violations.first() {
+        bail!(
+            "{}: refused to simulate: {} limit violation(s), the first: {first} (see `twin check`)",
+            path.display(),
+            plan.violations.len()
+        );
+    }
+    let g = &model.geometry;
+    let card = Card::new(&plan.setpoints, &scenario.controller);
+    let start = trajectory.samples[0].pose;
+    let mut rig = SimRig::new(model, &start, scenario.simulation)
+        .with_context(|| path.display().to_string())?;
+    let wall = std::time::Instant::now();
+    let run = physics::simulate(&mut rig, &card, card.duration_s());
+    let elapsed = wall.elapsed();
+    let home = kinematics::inverse(g, &g.home);
+    let mut fk_worst = 0.0f64;
+    let mut track_sq = 0.0;
+    let mut track_max = 0.0f64;
+    for s in &run.samples {
+        let mut q = home.q();
+        for c in 0..6 {
+            q[c] = s.report.position[c] + if c < 3 { home.leg_length_m[c] } else { 0.0 };
+        }
+        if let Ok(fk) = kinematics::forward(g, &q, &s.plate) {
+            fk_worst = fk_worst.max((fk.pose.position_m - s.plate.position_m).norm());
+        }
+        // The command at the time the card plays: sample k of the command is played at
+        // k · actual interval, so compare with the played set-point's pose.
+        let sp = s.setpoint;
+        let mut q_sp = home.q();
+        for c in 0..6 {
+            q_sp[c] = sp[c] + if c < 3 { home.leg_length_m[c] } else { 0.0 };
+        }
+        if let Ok(fk) = kinematics::forward(g, &q_sp, &s.plate) {
+            let e = (fk.pose.position_m - s.plate.position_m).norm();
+            track_sq += e * e;
+            track_max = track_max.max(e);
+        }
+    }
+    let n = run.samples.len().max(1) as f64;
+    println!(
+        "scenario `{}` on the physics twin: {} steps of {} ms ({:.3} s simulated) in {:.2} s wall ({:.1} µs a step)",
+        scenario.name,
+        run.samples.len(),
+        scenario.simulation.dt_s * 1e3,
+        run.samples.len() as f64 * scenario.simulation.dt_s,
+        elapsed.as_secs_f64(),
+        elapsed.as_secs_f64() * 1e6 / n
+    );
+    println!(
+        "  loop-closure gap, largest        {:.3e} m",
+        run.max_closure_gap_m()
+    );
+    println!("  FK of encoders vs plate, largest {:.3e} m", fk_worst);
+    println!(
+        "  plate vs card set-point          {:.3} mm RMS, {:.3} mm largest",
+        (track_sq / n).sqrt() * 1e3,
+        track_max * 1e3
+    );
+    let saturated = run.saturated_steps();
+    for (c, count) in saturated.iter().enumerate() {
+        if *count > 0 {
+            println!(
+                "  warning: {} saturated (effort or velocity) in {count} steps",
+                plan.setpoints.joints[c]
+            );
+        }
+    }
+    if saturated.iter().all(|&c| c == 0) {
+        println!("  saturation: none");
+    }
+    if let Some(e) = &run.error {
+        bail!(
+            "{}: the simulation stopped: {e} (kept {} steps)",
+            path.display(),
+            run.samples.len()
+        );
+    }
+    Ok(true)
+}
+
 fn run(cli: Cli) -> Result<bool> {
     let model = load_model(&cli.model)?;
     match cli.command {
@@ -409,7 +505,8 @@ fn run(cli: Cli) -> Result<bool> {
         Command::Calibrate { cases, json } => calibrate_cmd(&model, &cases, json).map(|_| true),
         Command::Check { scenario } => check_cmd(&model, &scenario),
         Command::Export { scenario, out } => export_cmd(&model, &scenario, &out).map(|_| true),
-        Command::Regress { json } => regress_cmd(&model, json),
+        Command::Sim { scenario } => sim_cmd(&model, &scenario),
+        Command::Regress { json, ch3_model } => regress_cmd(&model, &load_model(&ch3_model)?, json),
     }
 }
 

@@ -86,11 +86,14 @@ pub struct SimOptions {
     pub dt_s: f64,
     /// Gravity along Z (m/s²) (default −9.81).
     pub gravity_m_s2: f64,
-    /// rapier solver iterations (substeps) per step (default 2: with the closure
-    /// projection it holds the settled actuator forces within 0.7 % of virtual work at
-    /// 48 µs a step; 1 is 28 µs and half as accurate in motion, 8 is 174 µs).
+    /// rapier solver iterations (substeps) per step (default 3). Measured on the mixed
+    /// six-axis motion without projection: 2 leave a 1.03 µm loop gap at 44 µs a step,
+    /// 3 hold 0.46 µm at 67 µs, 4 hold 0.26 µm at 85 µs.
     pub solver_iterations: usize,
-    /// Project the open legs back onto the plate after every step (default true).
+    /// Project the open legs back onto the plate after every step (default false).
+    /// It closes the loop to the URDF's rounding at any iteration count, but it was
+    /// measured to cost dynamic fidelity: held by its static forces alone, the plate
+    /// drifts 16 µm in 0.3 s with 2 iterations and the projection, 0.25 µm without.
     pub project_closures: bool,
     /// Servo gains.
     pub gains: ServoGains,
@@ -101,8 +104,8 @@ impl Default for SimOptions {
         Self {
             dt_s: 1e-3,
             gravity_m_s2: -9.81,
-            solver_iterations: 2,
-            project_closures: true,
+            solver_iterations: 3,
+            project_closures: false,
             gains: ServoGains::default(),
         }
     }
@@ -197,6 +200,18 @@ impl PlateMotion {
             + self.ang_accel_rad_s2.cross(&r)
             + self.angvel_rad_s.cross(&self.angvel_rad_s.cross(&r))
     }
+}
+
+/// What drives the actuators for one step.
+#[derive(Clone, Copy)]
+enum Drive<'a> {
+    /// The servos follow a set-point.
+    Servo {
+        setpoint: &'a [f64; 6],
+        setpoint_velocity: &'a [f64; 6],
+    },
+    /// The actuators apply these efforts.
+    Effort(&'a [f64; 6]),
 }
 
 /// The simulated rig: the rapier world and the handles into it.
@@ -578,6 +593,26 @@ impl SimRig {
         setpoint: &[f64; 6],
         setpoint_velocity: &[f64; 6],
     ) -> Result<StepReport, PhysicsError> {
+        self.advance(Drive::Servo {
+            setpoint,
+            setpoint_velocity,
+        })
+    }
+
+    /// One step with the six actuators applying `effort` (N, N·m) directly, servos off;
+    /// efforts past the URDF limit are clamped and counted.
+    pub fn step_with_efforts(&mut self, effort: &[f64; 6]) -> Result<StepReport, PhysicsError> {
+        self.advance(Drive::Effort(effort))
+    }
+
+    fn advance(&mut self, drive_mode: Drive) -> Result<StepReport, PhysicsError> {
+        let (setpoint, setpoint_velocity) = match drive_mode {
+            Drive::Servo {
+                setpoint,
+                setpoint_velocity,
+            } => (*setpoint, *setpoint_velocity),
+            Drive::Effort(_) => ([0.0; 6], [0.0; 6]),
+        };
         let gains = self.options.gains;
         let dt = self.options.dt_s;
         let mut report = StepReport {
@@ -602,7 +637,10 @@ impl SimRig {
             let (kp, kd) = self.gains_of(&a, &gains);
             let predicted = kp * (setpoint[c] - q - dt * v) + kd * (setpoint_velocity[c] - v);
             let mut drive = None;
-            if v.abs() > a.velocity_limit && predicted * v > 0.0 {
+            if let Drive::Effort(effort) = drive_mode {
+                report.effort_saturated[c] = effort[c].abs() > a.effort;
+                drive = Some(effort[c].clamp(-a.effort, a.effort));
+            } else if v.abs() > a.velocity_limit && predicted * v > 0.0 {
                 report.velocity_saturated[c] = true;
                 drive = Some(0.0);
             } else if predicted.abs() > a.effort {
@@ -658,7 +696,8 @@ impl SimRig {
         Ok(report)
     }
 
-    /// Post-step projection onto the closure constraints: the plate's pose is kept
+    /// Post-step projection onto the closure constraints (see
+    /// [`SimOptions::project_closures`]): the plate's pose is kept
     /// (the tree leg carries it), and the joints of each leg the tree leaves open are
     /// set to the inverse kinematics of that pose (eqs. 2.6, 2.7 with the passive
     /// angle), which puts the positions exactly on the constraint manifold.

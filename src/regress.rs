@@ -242,3 +242,113 @@ fn case3_rows(model: &RigModel) -> Vec<Row> {
 pub fn all_pass(rows: &[Row]) -> bool {
     rows.iter().all(|r| r.verdict != Verdict::Fail)
 }
+
+/// The chapter-3 forward-dynamics cases (Fig. 3.3(c–r), DIGEST §5) on the chapter-3
+/// model: a force of 10 N on prismatic leg 1, leg 2, leg 3, and 10 sin(t) N on all
+/// three.
+///
+/// "All other inputs zero" is read as a perturbation about static equilibrium: every
+/// actuator holds its virtual-work static force (so the rig does not simply fall under
+/// gravity), and the case's force is added. The trend is the sign of each plate-centre
+/// coordinate's change over the first [`CH3_WINDOW_S`] (cases 1–3) or
+/// [`CH3_SINE_WINDOW_S`] (case 4); a change below [`CH3_UNCHANGED`] of the largest is
+/// "unchanged".
+pub fn chapter3(model: &RigModel) -> Result<Vec<Row>, crate::physics::PhysicsError> {
+    use crate::physics::{SimOptions, SimRig};
+    const G: f64 = -9.81;
+    let home = model.geometry.home;
+    let hold = kinematics::static_actuator_forces(model, &home, G).unwrap_or_else(Vector6::zeros);
+    type Input = fn(f64) -> [f64; 3];
+    let cases: [(&str, &str, Input, f64, [&str; 3]); 4] = [
+        (
+            "Case 1",
+            "Fig. 3.3(c–f)",
+            |_| [10.0, 0.0, 0.0],
+            CH3_WINDOW_S,
+            ["increases", "decreases", "increases"],
+        ),
+        (
+            "Case 2",
+            "Fig. 3.3(g–j)",
+            |_| [0.0, 10.0, 0.0],
+            CH3_WINDOW_S,
+            ["decreases", "unchanged", "increases"],
+        ),
+        (
+            "Case 3",
+            "Fig. 3.3(k–n)",
+            |_| [0.0, 0.0, 10.0],
+            CH3_WINDOW_S,
+            ["increases", "increases", "increases"],
+        ),
+        (
+            "Case 4",
+            "Fig. 3.3(o–r)",
+            |t| [10.0 * t.sin(); 3],
+            CH3_SINE_WINDOW_S,
+            ["periodic", "unchanged", "periodic"],
+        ),
+    ];
+    let mut rows = Vec::new();
+    for (name, figure, input, window_s, thesis) in cases {
+        let options = SimOptions {
+            gravity_m_s2: G,
+            ..Default::default()
+        };
+        let mut rig = SimRig::new(model, &home, options)?;
+        let steps = (window_s / options.dt_s).round() as usize;
+        let mut z_velocity_reversed = false;
+        let mut last_z = home.position_m.z;
+        for _ in 0..steps {
+            let extra = input(rig.time_s);
+            let effort: [f64; 6] =
+                std::array::from_fn(|c| hold[c] + if c < 3 { extra[c] } else { 0.0 });
+            rig.step_with_efforts(&effort)?;
+            let z = rig.plate_pose().position_m.z;
+            z_velocity_reversed |= z < last_z - 1e-12;
+            last_z = z;
+        }
+        let change = rig.plate_pose().position_m - home.position_m;
+        let largest = change.amax();
+        for (axis, label) in ["Px", "Py", "Pz"].iter().enumerate() {
+            let d = change[axis];
+            let twin = if d.abs() <= CH3_UNCHANGED * largest {
+                "unchanged"
+            } else if d > 0.0 {
+                "increases"
+            } else {
+                "decreases"
+            };
+            let (verdict, reason) = match (thesis[axis], twin) {
+                (t, w) if t == w => (Verdict::Pass, String::new()),
+                ("periodic", "unchanged") => (
+                    Verdict::DocumentedDeviation,
+                    "three equal leg forces on the symmetric rig push the plate straight up: Px stays 0 by symmetry".to_string(),
+                ),
+                ("periodic", "increases") if !z_velocity_reversed => (
+                    Verdict::DocumentedDeviation,
+                    "a 10 sin t force from rest never reverses the plate's velocity (ż ∝ 1 − cos t ≥ 0): Pz climbs instead of oscillating".to_string(),
+                ),
+                _ => (Verdict::Fail, format!("the twin's trend is `{twin}`")),
+            };
+            rows.push(Row {
+                figure: figure.into(),
+                quantity: format!("{name} {label} trend over {window_s} s (mm)"),
+                thesis: thesis[axis].into(),
+                twin: format!("{twin} ({:+.3})", d * 1e3),
+                deviation: String::new(),
+                verdict,
+                reason,
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// Window over which the constant-force cases' trends are read (s).
+pub const CH3_WINDOW_S: f64 = 0.1;
+/// Window of the sine case (s): long enough for the sine to act, short enough that the
+/// light chapter-3 rig stays near home.
+pub const CH3_SINE_WINDOW_S: f64 = 0.3;
+/// A change smaller than this fraction of the largest is "unchanged".
+pub const CH3_UNCHANGED: f64 = 0.01;

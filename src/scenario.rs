@@ -24,6 +24,13 @@
 //! contour_interval_ms = 10.0        # the interval the card is commanded with (default 10)
 //! actual_interval_ms = 10.12        # the interval it runs at (default: as commanded)
 //! interpolation = "cubic"           # "cubic" (spline through the points) or "linear"
+//! [controller.servo]                # PD gains (defaults: physics::ServoGains)
+//! prismatic_kp_n_m = 47600.0
+//!
+//! [simulation]
+//! dt_ms = 1.0                       # physics step (default 1)
+//! solver_iterations = 3             # rapier substeps (default 3)
+//! project_closures = false          # post-step closure projection (default false)
 //! ```
 
 use std::path::Path;
@@ -100,6 +107,8 @@ pub struct Controller {
     pub actual_interval_s: f64,
     /// Interpolation between points.
     pub interpolation: Interpolation,
+    /// The six servos' gains.
+    pub servo: crate::physics::ServoGains,
 }
 
 /// A loaded, validated scenario.
@@ -113,6 +122,8 @@ pub struct Scenario {
     pub profile: Profile,
     /// The motion controller.
     pub controller: Controller,
+    /// Physics options (time step, solver); the servo gains come from `controller`.
+    pub simulation: crate::physics::SimOptions,
 }
 
 /// Why a scenario was refused. Each names the file; `Toml` carries toml's line and
@@ -159,6 +170,25 @@ struct ScenarioToml {
     profile: ProfileToml,
     #[serde(default)]
     controller: ControllerToml,
+    #[serde(default)]
+    simulation: SimulationToml,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct SimulationToml {
+    dt_ms: Option<f64>,
+    solver_iterations: Option<usize>,
+    project_closures: Option<bool>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct ServoToml {
+    prismatic_kp_n_m: Option<f64>,
+    prismatic_kd_n_s_m: Option<f64>,
+    revolute_kp_nm_rad: Option<f64>,
+    revolute_kd_nm_s_rad: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -216,6 +246,8 @@ struct ControllerToml {
     actual_interval_ms: Option<f64>,
     #[serde(default = "default_interpolation")]
     interpolation: Interpolation,
+    #[serde(default)]
+    servo: ServoToml,
 }
 
 impl Default for ControllerToml {
@@ -223,6 +255,7 @@ impl Default for ControllerToml {
         Self {
             contour_interval_ms: default_contour_interval_ms(),
             actual_interval_ms: None,
+            servo: ServoToml::default(),
             interpolation: default_interpolation(),
         }
     }
@@ -398,6 +431,59 @@ impl Scenario {
                 ),
             ));
         }
+        let non_negative = |key: &str, v: Option<f64>, default: f64| match v {
+            None => Ok(default),
+            Some(v) if v.is_finite() && v >= 0.0 => Ok(v),
+            Some(v) => Err(invalid(key, v.to_string(), "a finite number ≥ 0")),
+        };
+        let d = crate::physics::ServoGains::default();
+        let sv = &c.servo;
+        let servo = crate::physics::ServoGains {
+            prismatic_kp_n_m: non_negative(
+                "controller.servo.prismatic_kp_n_m",
+                sv.prismatic_kp_n_m,
+                d.prismatic_kp_n_m,
+            )?,
+            prismatic_kd_n_s_m: non_negative(
+                "controller.servo.prismatic_kd_n_s_m",
+                sv.prismatic_kd_n_s_m,
+                d.prismatic_kd_n_s_m,
+            )?,
+            revolute_kp_nm_rad: non_negative(
+                "controller.servo.revolute_kp_nm_rad",
+                sv.revolute_kp_nm_rad,
+                d.revolute_kp_nm_rad,
+            )?,
+            revolute_kd_nm_s_rad: non_negative(
+                "controller.servo.revolute_kd_nm_s_rad",
+                sv.revolute_kd_nm_s_rad,
+                d.revolute_kd_nm_s_rad,
+            )?,
+        };
+        let defaults = crate::physics::SimOptions::default();
+        let sim = &raw.simulation;
+        let dt_s = match sim.dt_ms {
+            None => defaults.dt_s,
+            Some(v) => positive("simulation.dt_ms", v)? * 1e-3,
+        };
+        let solver_iterations = match sim.solver_iterations {
+            None => defaults.solver_iterations,
+            Some(0) => {
+                return Err(invalid(
+                    "simulation.solver_iterations",
+                    "0".into(),
+                    "at least 1",
+                ));
+            }
+            Some(n) => n,
+        };
+        let simulation = crate::physics::SimOptions {
+            dt_s,
+            solver_iterations,
+            project_closures: sim.project_closures.unwrap_or(defaults.project_closures),
+            gains: servo,
+            ..defaults
+        };
         Ok(Self {
             name: raw.name,
             description: raw.description,
@@ -406,7 +492,9 @@ impl Scenario {
                 contour_interval_s,
                 actual_interval_s,
                 interpolation: c.interpolation,
+                servo,
             },
+            simulation,
         })
     }
 }

@@ -234,3 +234,32 @@ fn export_writes_the_table_and_refuses_a_profile_past_a_limit() {
         "nothing is written"
     );
 }
+
+#[test]
+fn sim_prints_the_fidelity_of_the_mixed_run() {
+    let out = twin(&["sim", "scenarios/mixed6.toml"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("loop-closure gap")
+            && text.contains("FK of encoders")
+            && text.contains("saturation: none"),
+        "{text}"
+    );
+}
+
+#[test]
+fn sim_refuses_a_profile_past_a_limit() {
+    let dir = scratch("sim");
+    let path = dir.join("too_far.toml");
+    std::fs::write(&path, TOO_FAR).unwrap();
+    let err = one_line_error(&twin(&["sim", path.to_str().unwrap()]));
+    assert!(
+        err.contains("refused to simulate") && err.contains("leg 1"),
+        "{err}"
+    );
+}
