@@ -88,6 +88,9 @@ enum Command {
         /// The chapter-3 simulation model (Fig. 3.3(b)).
         #[arg(long, default_value = "models/thesis_ch3.urdf")]
         ch3_model: PathBuf,
+        /// Where the Fig. 6.1 single-axis scenarios are.
+        #[arg(long, default_value = "scenarios")]
+        scenarios: PathBuf,
     },
 }
 
@@ -288,9 +291,15 @@ fn calibrate_cmd(model: &RigModel, cases_path: &Path, as_json: bool) -> Result<(
     Ok(())
 }
 
-fn regress_cmd(model: &RigModel, ch3_model: &RigModel, as_json: bool) -> Result<bool> {
+fn regress_cmd(
+    model: &RigModel,
+    ch3_model: &RigModel,
+    scenarios: &Path,
+    as_json: bool,
+) -> Result<bool> {
     let mut rows = regress::chapter2(model)?;
     rows.extend(regress::chapter3(ch3_model)?);
+    rows.extend(regress::chapter6_single_axis(model, scenarios).map_err(anyhow::Error::msg)?);
     if as_json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
@@ -506,7 +515,11 @@ fn run(cli: Cli) -> Result<bool> {
         Command::Check { scenario } => check_cmd(&model, &scenario),
         Command::Export { scenario, out } => export_cmd(&model, &scenario, &out).map(|_| true),
         Command::Sim { scenario } => sim_cmd(&model, &scenario),
-        Command::Regress { json, ch3_model } => regress_cmd(&model, &load_model(&ch3_model)?, json),
+        Command::Regress {
+            json,
+            ch3_model,
+            scenarios,
+        } => regress_cmd(&model, &load_model(&ch3_model)?, &scenarios, json),
     }
 }
 

@@ -127,6 +127,18 @@ pub enum PhysicsError {
     /// The start pose breaks a limit.
     #[error("cannot assemble the rig at its start pose: {0}")]
     Unreachable(#[from] kinematics::KinematicsError),
+    /// A link the simulation keeps has no mass or inertia.
+    #[error(
+        "link `{link}` has mass {mass_kg} kg and smallest principal inertia {inertia_kg_m2} kg·m²; a simulated link needs both > 0"
+    )]
+    Massless {
+        /// URDF link name.
+        link: String,
+        /// Its mass (kg).
+        mass_kg: f64,
+        /// Its smallest principal moment (kg·m²).
+        inertia_kg_m2: f64,
+    },
     /// rapier refused a joint.
     #[error("rapier refused the multibody joint `{joint}`")]
     JointRefused {
@@ -146,6 +158,8 @@ pub enum PhysicsError {
 /// One actuated joint in the simulation.
 #[derive(Clone, Debug)]
 struct Actuator {
+    /// URDF joint name.
+    joint: String,
     /// Rapier bodies: the driven child and (for the prismatic) the reacting parent.
     child: RigidBodyHandle,
     parent: RigidBodyHandle,
@@ -287,6 +301,14 @@ impl SimRig {
             if dropped.contains(&i) {
                 continue;
             }
+            let smallest = l.inertia_kg_m2.symmetric_eigenvalues().min();
+            if i != 0 && !(l.mass_kg > 0.0 && smallest > 0.0) {
+                return Err(PhysicsError::Massless {
+                    link: l.name.clone(),
+                    mass_kg: l.mass_kg,
+                    inertia_kg_m2: smallest,
+                });
+            }
             let builder = if i == 0 {
                 RigidBodyBuilder::fixed()
             } else {
@@ -390,6 +412,7 @@ impl SimRig {
                 let k = find(&limit.joint);
                 let j = &model.joints[k];
                 actuators.push(Actuator {
+                    joint: j.name.clone(),
                     child: body(j.child),
                     parent: body(j.parent),
                     multibody_joint: joint_handles[k]
@@ -686,6 +709,20 @@ impl SimRig {
         report.plate = self.plate_motion();
         report.plate.com_accel_m_s2 = (after.0 - before.0) / dt;
         report.plate.ang_accel_rad_s2 = (after.1 - before.1) / dt;
+        for (c, a) in self.actuators.iter().enumerate() {
+            for (what, value) in [
+                ("encoder position", report.position[c]),
+                ("encoder velocity", report.velocity[c]),
+                ("effort", report.effort[c]),
+            ] {
+                if !value.is_finite() {
+                    return Err(PhysicsError::NonFinite {
+                        time_s: self.time_s,
+                        quantity: format!("{what} of `{}`", a.joint),
+                    });
+                }
+            }
+        }
         let pose = self.plate_pose().to_vector();
         if let Some(k) = (0..6).find(|&k| !pose[k].is_finite()) {
             return Err(PhysicsError::NonFinite {

@@ -352,3 +352,212 @@ pub const CH3_WINDOW_S: f64 = 0.1;
 pub const CH3_SINE_WINDOW_S: f64 = 0.3;
 /// A change smaller than this fraction of the largest is "unchanged".
 pub const CH3_UNCHANGED: f64 = 0.01;
+
+/// The single-axis tests of Fig. 6.1 (DIGEST §7), one scenario each.
+pub const FIG_6_1_SCENARIOS: [(&str, &str); 6] = [
+    ("Fig. 6.1(a)", "fig6_1a_px"),
+    ("Fig. 6.1(b)", "fig6_1b_py"),
+    ("Fig. 6.1(c)", "fig6_1c_pz"),
+    ("Fig. 6.1(d)", "fig6_1d_roll"),
+    ("Fig. 6.1(e)", "fig6_1e_pitch"),
+    ("Fig. 6.1(f)", "fig6_1f_yaw"),
+];
+
+/// The thesis's figure for the lag the slow card adds each period (deg, §6.1).
+pub const THESIS_LAG_PER_PERIOD_DEG: &str = "4.26";
+/// How closely the lag derived from the simulation must match 2π(T_actual/T_commanded − 1).
+pub const LAG_TOLERANCE_DEG: f64 = 0.05;
+
+/// What a single-axis run shows: the phase the simulated encoder loses per period of
+/// its own motion against the command, and the plate's amplitude against the command's.
+#[derive(Clone, Debug)]
+pub struct SingleAxisResult {
+    /// Phase lost per played period, from the simulation (deg).
+    pub lag_per_period_deg: f64,
+    /// 2π(T_actual/T_commanded − 1) (deg).
+    pub expected_lag_deg: f64,
+    /// Plate oscillation amplitude over commanded amplitude, in the moving coordinate.
+    pub amplitude_ratio: f64,
+    /// The encoder the lag was read from.
+    pub joint: String,
+}
+
+/// Least-squares a cos ωt + b sin ωt + c over `(t, y)`; returns (amplitude, phase) with
+/// y ≈ A cos(ωt − φ) + c.
+fn fit_sinusoid(samples: &[(f64, f64)], omega: f64) -> (f64, f64) {
+    let mut ata = nalgebra::Matrix3::zeros();
+    let mut atb = nalgebra::Vector3::zeros();
+    for &(t, y) in samples {
+        let row = nalgebra::Vector3::new((omega * t).cos(), (omega * t).sin(), 1.0);
+        ata += row * row.transpose();
+        atb += row * y;
+    }
+    let x = ata
+        .lu()
+        .solve(&atb)
+        .unwrap_or_else(nalgebra::Vector3::zeros);
+    (x[0].hypot(x[1]), x[1].atan2(x[0]))
+}
+
+/// Runs one single-axis scenario on the physics twin and reads the lag period by period:
+/// in consecutive windows one played period long, the encoder with the largest motion is
+/// fitted with the command's frequency; the phase grows by the lag per period.
+pub fn single_axis(
+    model: &RigModel,
+    scenario: &crate::scenario::Scenario,
+) -> Result<SingleAxisResult, String> {
+    use crate::{card::Card, physics, profile, setpoints};
+    const OMEGA: f64 = 10.0;
+    let trajectory =
+        profile::integrate(&scenario.profile, &model.geometry.home).map_err(|e| e.to_string())?;
+    let plan = setpoints::plan(model, &trajectory, scenario.controller.contour_interval_s);
+    if let Some(v) = plan.violations.first() {
+        return Err(v.to_string());
+    }
+    let card = Card::new(&plan.setpoints, &scenario.controller);
+    let mut rig = physics::SimRig::new(model, &trajectory.samples[0].pose, scenario.simulation)
+        .map_err(|e| e.to_string())?;
+    let run = physics::simulate(&mut rig, &card, card.duration_s());
+    if let Some(e) = run.error {
+        return Err(e.to_string());
+    }
+    // The encoder that moves most, angles weighed by the plate radius.
+    let weight = |c: usize| {
+        if c < 3 {
+            1.0
+        } else {
+            model.geometry.characteristic_length_m
+        }
+    };
+    let joint = (0..6)
+        .max_by(|&a, &b| {
+            let amp = |c: usize| {
+                run.samples
+                    .iter()
+                    .map(|s| s.report.position[c].abs() * weight(c))
+                    .fold(0.0, f64::max)
+            };
+            amp(a).total_cmp(&amp(b))
+        })
+        .unwrap_or(0);
+    let stretch = scenario.controller.actual_interval_s / scenario.controller.contour_interval_s;
+    let played_period = 2.0 * PI / OMEGA * stretch;
+    let windows = (card.duration_s() / played_period).floor() as usize;
+    let mut phases = Vec::new();
+    for w in 0..windows {
+        let (from, to) = (w as f64 * played_period, (w + 1) as f64 * played_period);
+        let window: Vec<(f64, f64)> = run
+            .samples
+            .iter()
+            .filter(|s| s.time_s >= from && s.time_s < to)
+            .map(|s| (s.time_s, s.report.position[joint]))
+            .collect();
+        phases.push(fit_sinusoid(&window, OMEGA).1);
+    }
+    let mut increments: Vec<f64> = phases
+        .windows(2)
+        .map(|p| (p[1] - p[0]).rem_euclid(2.0 * PI))
+        .collect();
+    // Phases wrap: an increment near 2π is a small negative one.
+    for d in &mut increments {
+        if *d > PI {
+            *d -= 2.0 * PI;
+        }
+    }
+    // The first period carries the start-up transient of the servos.
+    let used = &increments[increments.len().min(1)..];
+    let lag = used.iter().sum::<f64>() / used.len().max(1) as f64;
+    // Amplitude: the moving pose coordinate, simulated plate against the command.
+    let coordinate = (0..6)
+        .max_by(|&a, &b| {
+            let spread = |c: usize| {
+                trajectory
+                    .samples
+                    .iter()
+                    .map(|s| (s.pose.to_vector()[c] - model.geometry.home.to_vector()[c]).abs())
+                    .fold(0.0, f64::max)
+            };
+            spread(a).total_cmp(&spread(b))
+        })
+        .unwrap_or(0);
+    let command: Vec<(f64, f64)> = trajectory
+        .samples
+        .iter()
+        .map(|s| (s.time_s, s.pose.to_vector()[coordinate]))
+        .collect();
+    let played: Vec<(f64, f64)> = run
+        .samples
+        .iter()
+        .map(|s| (s.time_s / stretch, s.plate.to_vector()[coordinate]))
+        .collect();
+    let amplitude_ratio = fit_sinusoid(&played, OMEGA).0 / fit_sinusoid(&command, OMEGA).0;
+    Ok(SingleAxisResult {
+        lag_per_period_deg: lag.to_degrees(),
+        expected_lag_deg: (2.0 * PI * (stretch - 1.0)).to_degrees(),
+        amplitude_ratio,
+        joint: plan.setpoints.joints[joint].clone(),
+    })
+}
+
+/// The Fig. 6.1 rows: for each single-axis scenario in `scenarios_dir`, the lag per
+/// period derived from the simulation against 2π(10.12/10 − 1), and the amplitude ratio;
+/// plus a control run of Fig. 6.1(a) with the card at its commanded 10.00 ms, which must
+/// show no lag.
+pub fn chapter6_single_axis(
+    model: &RigModel,
+    scenarios_dir: &std::path::Path,
+) -> Result<Vec<Row>, String> {
+    use crate::scenario::Scenario;
+    let mut rows = Vec::new();
+    for (k, (figure, name)) in FIG_6_1_SCENARIOS.iter().enumerate() {
+        let path = scenarios_dir.join(format!("{name}.toml"));
+        let mut scenario = Scenario::load(&path).map_err(|e| e.to_string())?;
+        let r = single_axis(model, &scenario).map_err(|e| format!("{}: {e}", path.display()))?;
+        let consistent = (r.lag_per_period_deg - r.expected_lag_deg).abs() <= LAG_TOLERANCE_DEG;
+        rows.push(Row {
+            figure: format!("{figure}, (g–i)"),
+            quantity: format!("{name} lag per period, encoder {} (deg)", r.joint),
+            thesis: THESIS_LAG_PER_PERIOD_DEG.into(),
+            twin: format!("{:.3}", r.lag_per_period_deg),
+            deviation: format!("{:+.3} (2π(10.12/10 − 1) = {:.3})", r.lag_per_period_deg - 4.26, r.expected_lag_deg),
+            verdict: if consistent { Verdict::DocumentedDeviation } else { Verdict::Fail },
+            reason: if consistent {
+                "the thesis counts a 628 ms period as 62 whole points (7.44 ms late); the card's stretch gives 2π(10.12/10 − 1) per period".into()
+            } else {
+                format!("the simulated lag is not 2π(10.12/10 − 1) = {:.3}° within ±{LAG_TOLERANCE_DEG}°", r.expected_lag_deg)
+            },
+        });
+        let short = r.amplitude_ratio < 1.0;
+        rows.push(Row {
+            figure: figure.to_string(),
+            quantity: format!("{name} plate amplitude / command"),
+            thesis: "falls short".into(),
+            twin: format!("{:.4}", r.amplitude_ratio),
+            deviation: format!("{:+.2} %", (r.amplitude_ratio - 1.0) * 100.0),
+            verdict: if short { Verdict::Pass } else { Verdict::DocumentedDeviation },
+            reason: if short {
+                String::new()
+            } else {
+                "the twin's servos are ideal PD loops (no friction, backlash or current limit), which at 10 rad/s amplify by about 1/(1 − mω²/Kp) instead of falling short".into()
+            },
+        });
+        if k == 0 {
+            scenario.controller.actual_interval_s = scenario.controller.contour_interval_s;
+            let control = single_axis(model, &scenario)?;
+            rows.push(Row {
+                figure: figure.to_string(),
+                quantity: format!("{name} lag per period with the card at 10.00 ms (deg)"),
+                thesis: "0 (no stretch)".into(),
+                twin: format!("{:.3}", control.lag_per_period_deg),
+                deviation: format!("{:+.3}", control.lag_per_period_deg),
+                verdict: if control.lag_per_period_deg.abs() <= LAG_TOLERANCE_DEG {
+                    Verdict::Pass
+                } else {
+                    Verdict::Fail
+                },
+                reason: String::new(),
+            });
+        }
+    }
+    Ok(rows)
+}

@@ -197,3 +197,34 @@ fn plate_acceleration_noise_floor_at_rest() {
     let rms = (sum / n as f64).sqrt();
     assert!(rms <= NOISE_FLOOR_M_S2, "rms {rms:e} m/s²");
 }
+
+#[test]
+fn a_massless_link_is_refused_before_any_step() {
+    let mut model = common::sp100d();
+    let yoke = model.link_index("leg1_yoke").unwrap();
+    model.links[yoke].mass_kg = 0.0;
+    let err = SimRig::new(&model, &model.geometry.home, SimOptions::default())
+        .err()
+        .unwrap();
+    assert!(
+        matches!(&err, PhysicsError::Massless { link, .. } if link == "leg1_yoke"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_non_finite_state_stops_the_run_naming_time_and_quantity() {
+    let model = common::sp100d();
+    let mut rig = SimRig::new(&model, &model.geometry.home, SimOptions::default()).unwrap();
+    rig.step_with_efforts(&[0.0; 6]).unwrap();
+    let err = rig.step_with_efforts(&[f64::NAN; 6]).unwrap_err();
+    match err {
+        PhysicsError::NonFinite { time_s, quantity } => {
+            assert!(
+                (time_s - 2e-3).abs() < 1e-12 && quantity.contains("leg1_prismatic"),
+                "{time_s} {quantity}"
+            );
+        }
+        other => panic!("{other}"),
+    }
+}

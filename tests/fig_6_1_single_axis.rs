@@ -1,0 +1,56 @@
+//! Thesis Fig. 6.1(a–i) (§6.1, DIGEST §7): the six single-axis tests on the physics
+//! twin, the card commanded at 10 ms and running at 10.12 ms. The simulated encoders
+//! fall behind the command by a further 2π(10.12/10 − 1) = 4.32° each period of their
+//! motion, derived from the simulation by fitting the phase period by period, and by
+//! nothing when the card runs at 10.00 ms. The thesis quotes 4.26° (it counts a 628 ms
+//! period as 62 whole points); `twin regress` shows that as a documented deviation.
+
+mod common;
+
+use twin::regress::{self, FIG_6_1_SCENARIOS, LAG_TOLERANCE_DEG, Verdict};
+use twin::scenario::Scenario;
+
+#[test]
+fn fig_6_1_lag_per_period_is_the_cards_stretch() {
+    let model = common::sp100d();
+    for (figure, name) in FIG_6_1_SCENARIOS {
+        let s = Scenario::load(common::repo_path(&format!("scenarios/{name}.toml"))).unwrap();
+        let r = regress::single_axis(&model, &s).unwrap();
+        let expected = (2.0 * std::f64::consts::PI * (10.12 / 10.0 - 1.0)).to_degrees();
+        assert!((r.expected_lag_deg - expected).abs() < 1e-9);
+        assert!(
+            (r.lag_per_period_deg - expected).abs() <= LAG_TOLERANCE_DEG,
+            "{figure}: {:.4}° per period, expected {expected:.4}°",
+            r.lag_per_period_deg
+        );
+    }
+}
+
+#[test]
+fn fig_6_1_no_lag_when_the_card_keeps_time() {
+    let model = common::sp100d();
+    let mut s = Scenario::load(common::repo_path("scenarios/fig6_1c_pz.toml")).unwrap();
+    s.controller.actual_interval_s = s.controller.contour_interval_s;
+    let r = regress::single_axis(&model, &s).unwrap();
+    assert!(
+        r.lag_per_period_deg.abs() <= LAG_TOLERANCE_DEG,
+        "{}",
+        r.lag_per_period_deg
+    );
+}
+
+#[test]
+fn regress_rows_for_fig_6_1() {
+    let rows = regress::chapter6_single_axis(
+        &common::sp100d(),
+        std::path::Path::new(&common::repo_path("scenarios")),
+    )
+    .unwrap();
+    assert_eq!(rows.len(), 6 * 2 + 1);
+    assert!(rows.iter().all(|r| r.verdict != Verdict::Fail), "{rows:#?}");
+    let lag_rows = rows
+        .iter()
+        .filter(|r| r.quantity.contains("lag per period, encoder"))
+        .count();
+    assert_eq!(lag_rows, 6);
+}
