@@ -36,6 +36,8 @@
   <material name="steel"><color rgba="0.45 0.47 0.50 1"/></material>
   <material name="motor"><color rgba="0.15 0.15 0.18 1"/></material>
   <material name="plate"><color rgba="0.20 0.45 0.75 1"/></material>
+  <!-- Interference: the housings, rods and plate (their <collision> shapes) of different legs, and a leg's housing and the plate, must stay 5 mm apart; the shapes leave out flanges and cable glands. -->
+  <twin:interference clearance_m="0.005"/>
 
   <!-- Aluminium base plate Ø800 × 15 mm (2700 kg/m³: 20.36 kg), 50 mm below the joint plane on brackets. -->
   <link name="base_link">
@@ -53,11 +55,13 @@
     <!-- Servo motor and ball-screw housing: 2.5 kg, Ø70 × 300 mm along the leg, centre of mass 100 mm up (the motor end); inertia of a uniform cylinder. -->
     <inertial><origin xyz="0 0 0.1"/><mass value="2.5"/><inertia ixx="0.019515625" ixy="0" ixz="0" iyy="0.019515625" iyz="0" izz="0.00153125"/></inertial>
     <visual><origin xyz="0 0 0.15"/><geometry><cylinder radius="0.035" length="0.3"/></geometry><material name="motor"/></visual>
+    <collision><origin xyz="0 0 0.15"/><geometry><cylinder radius="0.035" length="0.3"/></geometry></collision>
   </link>
   <link name="leg1_rod">
     <!-- Steel actuator rod Ø30 × 300 mm: 0.6 kg, inertia of a uniform cylinder. Frame at the spherical joint T1; the rod hangs below it. -->
     <inertial><origin xyz="0 0 -0.15"/><mass value="0.6"/><inertia ixx="0.00453375" ixy="0" ixz="0" iyy="0.00453375" iyz="0" izz="0.0000675"/></inertial>
     <visual><origin xyz="0 0 -0.15"/><geometry><cylinder radius="0.015" length="0.3"/></geometry><material name="steel"/></visual>
+    <collision><origin xyz="0 0 -0.15"/><geometry><cylinder radius="0.015" length="0.3"/></geometry></collision>
     <visual><geometry><sphere radius="0.03"/></geometry><material name="steel"/></visual>
   </link>
   <joint name="leg1_active" type="revolute">
@@ -96,11 +100,13 @@
     <!-- Servo motor and ball-screw housing: 2.5 kg, Ø70 × 300 mm along the leg, centre of mass 100 mm up (the motor end); inertia of a uniform cylinder. -->
     <inertial><origin xyz="0 0 0.1"/><mass value="2.5"/><inertia ixx="0.019515625" ixy="0" ixz="0" iyy="0.019515625" iyz="0" izz="0.00153125"/></inertial>
     <visual><origin xyz="0 0 0.15"/><geometry><cylinder radius="0.035" length="0.3"/></geometry><material name="motor"/></visual>
+    <collision><origin xyz="0 0 0.15"/><geometry><cylinder radius="0.035" length="0.3"/></geometry></collision>
   </link>
   <link name="leg2_rod">
     <!-- Steel actuator rod Ø30 × 300 mm: 0.6 kg, inertia of a uniform cylinder. Frame at the spherical joint T2; the rod hangs below it. -->
     <inertial><origin xyz="0 0 -0.15"/><mass value="0.6"/><inertia ixx="0.00453375" ixy="0" ixz="0" iyy="0.00453375" iyz="0" izz="0.0000675"/></inertial>
     <visual><origin xyz="0 0 -0.15"/><geometry><cylinder radius="0.015" length="0.3"/></geometry><material name="steel"/></visual>
+    <collision><origin xyz="0 0 -0.15"/><geometry><cylinder radius="0.015" length="0.3"/></geometry></collision>
     <visual><geometry><sphere radius="0.03"/></geometry><material name="steel"/></visual>
   </link>
   <joint name="leg2_active" type="revolute">
@@ -154,11 +160,13 @@
     <!-- Servo motor and ball-screw housing: 2.5 kg, Ø70 × 300 mm along the leg, centre of mass 100 mm up (the motor end); inertia of a uniform cylinder. -->
     <inertial><origin xyz="0 0 0.1"/><mass value="2.5"/><inertia ixx="0.019515625" ixy="0" ixz="0" iyy="0.019515625" iyz="0" izz="0.00153125"/></inertial>
     <visual><origin xyz="0 0 0.15"/><geometry><cylinder radius="0.035" length="0.3"/></geometry><material name="motor"/></visual>
+    <collision><origin xyz="0 0 0.15"/><geometry><cylinder radius="0.035" length="0.3"/></geometry></collision>
   </link>
   <link name="leg3_rod">
     <!-- Steel actuator rod Ø30 × 300 mm: 0.6 kg, inertia of a uniform cylinder. Frame at the spherical joint T3; the rod hangs below it. -->
     <inertial><origin xyz="0 0 -0.15"/><mass value="0.6"/><inertia ixx="0.00453375" ixy="0" ixz="0" iyy="0.00453375" iyz="0" izz="0.0000675"/></inertial>
     <visual><origin xyz="0 0 -0.15"/><geometry><cylinder radius="0.015" length="0.3"/></geometry><material name="steel"/></visual>
+    <collision><origin xyz="0 0 -0.15"/><geometry><cylinder radius="0.015" length="0.3"/></geometry></collision>
     <visual><geometry><sphere radius="0.03"/></geometry><material name="steel"/></visual>
   </link>
   <joint name="leg3_active" type="revolute">
@@ -191,5 +199,6 @@
     <!-- Aluminium top plate Ø560 × 12 mm (7.98 kg) resting 20 mm above the T-joint plane. Frame at the centre of the T-joint circle (r = 0.248012 m), x toward T2. -->
     <inertial><origin xyz="0 0 0.02"/><mass value="7.98"/><inertia ixx="0.15650376" ixy="0" ixz="0" iyy="0.15650376" iyz="0" izz="0.312816"/></inertial>
     <visual><origin xyz="0 0 0.02"/><geometry><cylinder radius="0.28" length="0.012"/></geometry><material name="plate"/></visual>
+    <collision><origin xyz="0 0 0.02"/><geometry><cylinder radius="0.28" length="0.012"/></geometry></collision>
   </link>
 </robot>

@@ -16,6 +16,8 @@
   <material name="steel"><color rgba="0.45 0.47 0.50 1"/></material>
   <material name="motor"><color rgba="0.15 0.15 0.18 1"/></material>
   <material name="plate"><color rgba="0.20 0.45 0.75 1"/></material>
+  <!-- Interference: only touching counts (the thesis's model has no shapes to speak of). -->
+  <twin:interference clearance_m="0"/>
 
   <!-- Fixed base; its mass never enters the dynamics. -->
   <link name="base_link">
@@ -33,11 +35,13 @@
     <!-- Not in the thesis's model: 1 g. -->
     <inertial><origin xyz="0 0 0.05"/><mass value="0.001"/><inertia ixx="0.000000933" ixy="0" ixz="0" iyy="0.000000933" iyz="0" izz="0.0000002"/></inertial>
     <visual><origin xyz="0 0 0.05"/><geometry><cylinder radius="0.02" length="0.1"/></geometry><material name="motor"/></visual>
+    <collision><origin xyz="0 0 0.05"/><geometry><cylinder radius="0.02" length="0.1"/></geometry></collision>
   </link>
   <link name="leg1_rod">
     <!-- Actuator rod 1 kg (Fig. 3.3(b)); inertia of a slender 0.5 m rod (assumed). Frame at the spherical joint T1; the rod hangs below it. -->
     <inertial><origin xyz="0 0 -0.25"/><mass value="1"/><inertia ixx="0.020858333" ixy="0" ixz="0" iyy="0.020858333" iyz="0" izz="0.00005"/></inertial>
     <visual><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.01" length="0.5"/></geometry><material name="steel"/></visual>
+    <collision><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.01" length="0.5"/></geometry></collision>
     <visual><geometry><sphere radius="0.02"/></geometry><material name="steel"/></visual>
   </link>
   <joint name="leg1_active" type="revolute">
@@ -76,11 +80,13 @@
     <!-- Not in the thesis's model: 1 g. -->
     <inertial><origin xyz="0 0 0.05"/><mass value="0.001"/><inertia ixx="0.000000933" ixy="0" ixz="0" iyy="0.000000933" iyz="0" izz="0.0000002"/></inertial>
     <visual><origin xyz="0 0 0.05"/><geometry><cylinder radius="0.02" length="0.1"/></geometry><material name="motor"/></visual>
+    <collision><origin xyz="0 0 0.05"/><geometry><cylinder radius="0.02" length="0.1"/></geometry></collision>
   </link>
   <link name="leg2_rod">
     <!-- Actuator rod 1 kg (Fig. 3.3(b)); inertia of a slender 0.5 m rod (assumed). Frame at the spherical joint T2; the rod hangs below it. -->
     <inertial><origin xyz="0 0 -0.25"/><mass value="1"/><inertia ixx="0.020858333" ixy="0" ixz="0" iyy="0.020858333" iyz="0" izz="0.00005"/></inertial>
     <visual><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.01" length="0.5"/></geometry><material name="steel"/></visual>
+    <collision><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.01" length="0.5"/></geometry></collision>
     <visual><geometry><sphere radius="0.02"/></geometry><material name="steel"/></visual>
   </link>
   <joint name="leg2_active" type="revolute">
@@ -134,11 +140,13 @@
     <!-- Not in the thesis's model: 1 g. -->
     <inertial><origin xyz="0 0 0.05"/><mass value="0.001"/><inertia ixx="0.000000933" ixy="0" ixz="0" iyy="0.000000933" iyz="0" izz="0.0000002"/></inertial>
     <visual><origin xyz="0 0 0.05"/><geometry><cylinder radius="0.02" length="0.1"/></geometry><material name="motor"/></visual>
+    <collision><origin xyz="0 0 0.05"/><geometry><cylinder radius="0.02" length="0.1"/></geometry></collision>
   </link>
   <link name="leg3_rod">
     <!-- Actuator rod 1 kg (Fig. 3.3(b)); inertia of a slender 0.5 m rod (assumed). Frame at the spherical joint T3; the rod hangs below it. -->
     <inertial><origin xyz="0 0 -0.25"/><mass value="1"/><inertia ixx="0.020858333" ixy="0" ixz="0" iyy="0.020858333" iyz="0" izz="0.00005"/></inertial>
     <visual><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.01" length="0.5"/></geometry><material name="steel"/></visual>
+    <collision><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.01" length="0.5"/></geometry></collision>
     <visual><geometry><sphere radius="0.02"/></geometry><material name="steel"/></visual>
   </link>
   <joint name="leg3_active" type="revolute">
@@ -171,5 +179,6 @@
     <!-- Top plate 1 kg, inertia 1 kg·m² about each axis (Fig. 3.3(b)). Frame at the centre of the T-joint circle (r = 0.3 m), x toward T2. -->
     <inertial><origin xyz="0 0 0"/><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
     <visual><origin xyz="0 0 0"/><geometry><cylinder radius="0.3" length="0.01"/></geometry><material name="plate"/></visual>
+    <collision><origin xyz="0 0 0"/><geometry><cylinder radius="0.3" length="0.01"/></geometry></collision>
   </link>
 </robot>

@@ -355,21 +355,12 @@ pub fn check_limits(model: &RigModel, state: &JointState) -> Result<(), Kinemati
 pub fn link_poses(model: &RigModel, pose: &Pose) -> Vec<nalgebra::Isometry3<f64>> {
     use nalgebra::{Isometry3, Translation3, UnitQuaternion};
     let q = inverse(&model.geometry, pose);
-    let home = inverse(&model.geometry, &model.geometry.home);
     let mut value = vec![0.0; model.joints.len()];
     for (i, leg) in model.legs.iter().enumerate() {
-        for (joint, v) in [
-            (&leg.active.joint, q.theta_rad[i]),
-            (&leg.passive.joint, q.passive_rad[i]),
-            (
-                &leg.prismatic.joint,
-                q.leg_length_m[i] - home.leg_length_m[i],
-            ),
-        ] {
-            if let Some(k) = model.joints.iter().position(|j| &j.name == joint) {
-                value[k] = v;
-            }
-        }
+        let [active, passive, prismatic] = leg.joint_indices;
+        value[active] = q.theta_rad[i];
+        value[passive] = q.passive_rad[i];
+        value[prismatic] = q.leg_length_m[i] - model.geometry.legs[i].home_length_m;
     }
     let mut world = vec![Isometry3::identity(); model.links.len()];
     for (k, j) in model.joints.iter().enumerate() {

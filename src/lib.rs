@@ -8,6 +8,7 @@
 //!   (eq. 2.10) and Newton–Raphson forward kinematics;
 //! - [`scenario`]: a test scenario (command profile, motion controller) read from TOML;
 //! - [`profile`]: stage 1, the profile integrated to plate poses;
+//! - [`interference`]: part of stage 2, clashes between the legs and the plate;
 //! - [`setpoints`]: stages 2 and 3, inverse kinematics of every pose, the limit check
 //!   and the set-point table for the motion card;
 //! - [`card`]: stage 4, the motion card playing the set-points at its real interval;
@@ -18,6 +19,7 @@
 
 pub mod calibrate;
 pub mod card;
+pub mod interference;
 pub mod kinematics;
 pub mod model;
 pub mod physics;

@@ -381,27 +381,51 @@ fn check_cmd(model: &RigModel, path: &Path) -> Result<bool> {
             d.rate_swing * scale
         );
     }
+    if plan.clashes.is_empty() {
+        println!(
+            "interference: none ({} mm clearance)",
+            model.interference_clearance_m * 1e3
+        );
+    } else {
+        println!("interference: {} clash(es)", plan.clashes.len());
+        for c in &plan.clashes {
+            println!("  {c}");
+        }
+    }
     if plan.violations.is_empty() {
         println!("limits: none broken");
-        return Ok(true);
+    } else {
+        println!("limits: {} broken", plan.violations.len());
+        for v in &plan.violations {
+            println!("  {v}");
+        }
     }
-    println!("limits: {} broken", plan.violations.len());
-    for v in &plan.violations {
-        println!("  {v}");
+    Ok(plan.violations.is_empty() && plan.clashes.is_empty())
+}
+
+/// Refuses a plan that breaks a limit or makes parts clash: it must never reach the
+/// actuators, simulated or real.
+fn refuse_unsafe(path: &Path, what: &str, plan: &Plan) -> Result<()> {
+    if let Some(first) = plan.violations.first() {
+        bail!(
+            "{}: refused to {what}: {} limit violation(s), the first: {first} (see `twin check`)",
+            path.display(),
+            plan.violations.len()
+        );
     }
-    Ok(false)
+    if let Some(first) = plan.clashes.first() {
+        bail!(
+            "{}: refused to {what}: {} interference(s), the first: {first} (see `twin check`)",
+            path.display(),
+            plan.clashes.len()
+        );
+    }
+    Ok(())
 }
 
 fn export_cmd(model: &RigModel, path: &Path, out: &Path) -> Result<()> {
     let (_, _, plan) = plan_scenario(model, path)?;
-    if let Some(first) = plan.violations.first() {
-        bail!(
-            "{}: refused to export {}: {} limit violation(s), the first: {first} (see `twin check`)",
-            path.display(),
-            out.display(),
-            plan.violations.len()
-        );
-    }
+    refuse_unsafe(path, &format!("export {}", out.display()), &plan)?;
     // Write beside the target and rename, so that a failure leaves no half-written table.
     let partial = out.with_extension("csv.partial");
     let file = std::fs::File::create(&partial)
@@ -424,13 +448,7 @@ fn export_cmd(model: &RigModel, path: &Path, out: &Path) -> Result<()> {
 
 fn sim_cmd(model: &RigModel, path: &Path) -> Result<bool> {
     let (scenario, trajectory, plan) = plan_scenario(model, path)?;
-    if let Some(first) = plan.violations.first() {
-        bail!(
-            "{}: refused to simulate: {} limit violation(s), the first: {first} (see `twin check`)",
-            path.display(),
-            plan.violations.len()
-        );
-    }
+    refuse_unsafe(path, "simulate", &plan)?;
     let g = &model.geometry;
     let card = Card::new(&plan.setpoints, &scenario.controller);
     let start = trajectory.samples[0].pose;

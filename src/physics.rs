@@ -30,7 +30,7 @@ fn to_na(v: DVec3) -> Vector3<f64> {
     Vector3::new(v.x, v.y, v.z)
 }
 
-fn pose_to_glam(iso: &Isometry3<f64>) -> rapier3d_f64::math::Pose {
+pub(crate) fn pose_to_glam(iso: &Isometry3<f64>) -> rapier3d_f64::math::Pose {
     let q = iso.rotation.quaternion();
     rapier3d_f64::math::Pose::from_parts(
         to_glam(&iso.translation.vector),

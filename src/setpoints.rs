@@ -92,6 +92,39 @@ impl std::fmt::Display for Violation {
     }
 }
 
+/// A stretch of set-points over which two parts come closer than the clearance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clash {
+    /// The two links.
+    pub links: (String, String),
+    /// First set-point time in the stretch (s).
+    pub from_s: f64,
+    /// Last (s).
+    pub to_s: f64,
+    /// When they are closest (s).
+    pub worst_at_s: f64,
+    /// Their smallest distance (m).
+    pub min_distance_m: f64,
+    /// The model's clearance (m).
+    pub clearance_m: f64,
+}
+
+impl std::fmt::Display for Clash {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "`{}` and `{}` come {:.3} mm apart at t = {:.3} s, inside the {:.3} mm clearance (from {:.3} s to {:.3} s)",
+            self.links.0,
+            self.links.1,
+            self.min_distance_m * 1e3,
+            self.worst_at_s,
+            self.clearance_m * 1e3,
+            self.from_s,
+            self.to_s
+        )
+    }
+}
+
 /// The set-point table: actuated joint positions, as changes from home, at the contour
 /// interval.
 #[derive(Clone, Debug, PartialEq)]
@@ -116,6 +149,8 @@ pub struct Plan {
     pub peak_acceleration: [f64; 6],
     /// Every limit the trajectory breaks, in time order.
     pub violations: Vec<Violation>,
+    /// Every interference between parts at the set-points, in time order.
+    pub clashes: Vec<Clash>,
     /// The set-points at the contour interval.
     pub setpoints: SetpointTable,
 }
@@ -137,11 +172,18 @@ pub fn plan(model: &RigModel, trajectory: &Trajectory, contour_interval_s: f64) 
     let g = &model.geometry;
     let h = trajectory.sample_interval_s;
     let home = kinematics::inverse(g, &g.home);
-    let joints: Vec<JointState> = trajectory
-        .samples
-        .par_iter()
-        .map(|s| kinematics::inverse(g, &s.pose))
-        .collect();
+    let stride = (contour_interval_s / h).round().max(1.0) as usize;
+    // The interference check runs beside the joint checks.
+    let (clashes, joints): (Vec<Clash>, Vec<JointState>) = rayon::join(
+        || clashes(model, trajectory, stride),
+        || {
+            trajectory
+                .samples
+                .par_iter()
+                .map(|s| kinematics::inverse(g, &s.pose))
+                .collect()
+        },
+    );
     let times: Vec<f64> = trajectory.samples.iter().map(|s| s.time_s).collect();
 
     // The nine joints are checked in parallel.
@@ -186,7 +228,6 @@ pub fn plan(model: &RigModel, trajectory: &Trajectory, contour_interval_s: f64) 
     }
     violations.sort_by(|a, b| a.from_s.total_cmp(&b.from_s).then(a.leg.cmp(&b.leg)));
 
-    let stride = (contour_interval_s / h).round().max(1.0) as usize;
     let points = joints
         .iter()
         .step_by(stride)
@@ -209,12 +250,55 @@ pub fn plan(model: &RigModel, trajectory: &Trajectory, contour_interval_s: f64) 
         peak_velocity,
         peak_acceleration,
         violations,
+        clashes,
         setpoints: SetpointTable {
             interval_s: stride as f64 * h,
             points,
             joints: [p1, p2, p3, a1, a2, a3],
         },
     }
+}
+
+/// Interference at every set-point (every `stride`-th sample), in parallel, grouped into
+/// stretches per pair of links.
+fn clashes(model: &RigModel, trajectory: &Trajectory, stride: usize) -> Vec<Clash> {
+    let collisions = crate::interference::CollisionModel::new(model);
+    let checked: Vec<(f64, Vec<crate::interference::Contact>)> = trajectory
+        .samples
+        .par_iter()
+        .step_by(stride)
+        .map(|s| (s.time_s, collisions.contacts(model, &s.pose)))
+        .collect();
+    let mut open: Vec<Clash> = Vec::new();
+    let mut done = Vec::new();
+    for (t, contacts) in checked {
+        let mut still = Vec::new();
+        for c in contacts {
+            match open.iter().position(|o| o.links == c.links) {
+                Some(k) => {
+                    let mut o = open.remove(k);
+                    o.to_s = t;
+                    if c.distance_m < o.min_distance_m {
+                        (o.min_distance_m, o.worst_at_s) = (c.distance_m, t);
+                    }
+                    still.push(o);
+                }
+                None => still.push(Clash {
+                    links: c.links,
+                    from_s: t,
+                    to_s: t,
+                    worst_at_s: t,
+                    min_distance_m: c.distance_m,
+                    clearance_m: collisions.clearance_m,
+                }),
+            }
+        }
+        done.append(&mut open);
+        open = still;
+    }
+    done.append(&mut open);
+    done.sort_by(|a, b| a.from_s.total_cmp(&b.from_s));
+    done
 }
 
 /// One joint's limit check over the whole trajectory.

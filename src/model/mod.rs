@@ -66,6 +66,8 @@ pub struct Link {
     pub inertia_kg_m2: Matrix3<f64>,
     /// Visual elements as URDF gives them (for recordings).
     pub visuals: Vec<urdf_rs::Visual>,
+    /// Collision shapes: `link_from_shape` and the URDF geometry (no meshes).
+    pub collisions: Vec<(Isometry3<f64>, urdf_rs::Geometry)>,
 }
 
 /// A joint of the tree.
@@ -113,6 +115,8 @@ pub struct LegJoints {
     pub prismatic: JointLimit,
     /// Index of the rod link (the link after the prismatic joint).
     pub rod_link: usize,
+    /// Indices in [`RigModel::joints`] of the active, passive and prismatic joints.
+    pub joint_indices: [usize; 3],
 }
 
 /// Geometry of one leg, everything kinematics needs (DIGEST §2–4).
@@ -303,6 +307,9 @@ impl Geometry {
 pub struct RigModel {
     /// `<robot name>`.
     pub name: String,
+    /// Links closer than this interfere (m), from `<twin:interference clearance_m>`
+    /// (default 0: only touching counts).
+    pub interference_clearance_m: f64,
     /// Links of the tree; index 0 is the root (the base).
     pub links: Vec<Link>,
     /// Joints of the tree, parents before children.

@@ -128,6 +128,27 @@ fn link(src: &Source, l: &urdf_rs::Link) -> Result<Link, ModelError> {
             &geometry_numbers(&v.geometry),
         )?;
     }
+    for c in &l.collision {
+        src.finite(
+            "link",
+            &l.name,
+            "collision origin",
+            &[c.origin.xyz.0, c.origin.rpy.0].concat(),
+        )?;
+        src.finite(
+            "link",
+            &l.name,
+            "collision geometry",
+            &geometry_numbers(&c.geometry),
+        )?;
+        if matches!(c.geometry, urdf_rs::Geometry::Mesh { .. }) {
+            return Err(src.invalid(
+                "link",
+                &l.name,
+                "collision geometry is a mesh; expected box, cylinder, capsule or sphere",
+            ));
+        }
+    }
     let mass_kg = l.inertial.mass.value;
     if mass_kg < 0.0 {
         return Err(src.invalid(
@@ -158,6 +179,11 @@ fn link(src: &Source, l: &urdf_rs::Link) -> Result<Link, ModelError> {
         link_from_inertial: isometry(origin),
         inertia_kg_m2: inertia,
         visuals: l.visual.clone(),
+        collisions: l
+            .collision
+            .iter()
+            .map(|c| (isometry(&c.origin), c.geometry.clone()))
+            .collect(),
     })
 }
 
@@ -703,6 +729,7 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
             passive: limit_of(leg.passive),
             prismatic: limit_of(leg.prismatic),
             rod_link: leg.rod,
+            joint_indices: [leg.active, leg.passive, leg.prismatic],
         }
     });
     for (i, leg) in legs.iter().enumerate() {
@@ -726,8 +753,29 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
         ));
     }
 
+    let clearance = src
+        .doc
+        .descendants()
+        .find(|n| n.has_tag_name((TWIN_URDF_NS, "interference")));
+    let interference_clearance_m = match clearance {
+        None => 0.0,
+        Some(node) => {
+            let text = node.attribute("clearance_m").unwrap_or("");
+            match text.parse::<f64>() {
+                Ok(v) if v.is_finite() && v >= 0.0 => v,
+                _ => {
+                    return Err(src.invalid_at(
+                        node,
+                        "twin:interference".into(),
+                        format!("clearance_m=\"{text}\" must be a finite distance ≥ 0 in metres"),
+                    ));
+                }
+            }
+        }
+    };
     Ok(RigModel {
         name: robot.name.clone(),
+        interference_clearance_m,
         links,
         joints,
         closures,
