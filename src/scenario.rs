@@ -42,30 +42,45 @@ use serde::Deserialize;
 /// The schema version this build reads.
 pub const SCHEMA: u32 = 1;
 
-/// A profile channel: an expression in `t` (seconds), compiled once.
+/// A profile channel: an expression in `t` (seconds), compiled once, or a column of a
+/// CSV table, interpolated linearly between its rows.
 #[derive(Clone, Debug)]
 pub struct Channel {
-    /// The expression as written, e.g. "1000*cos(10*t)".
+    /// Where it comes from: the expression as written ("1000*cos(10*t)") or
+    /// "file.csv, column `ax`".
     pub text: String,
-    /// Its value when it does not depend on `t`.
-    constant: Option<f64>,
-    expr: FlatEx<f64>,
+    source: Source,
     /// Factor from the key's unit to SI (e.g. 1e-3 for mm/s²).
     to_si: f64,
+}
+
+#[derive(Clone, Debug)]
+enum Source {
+    Constant(f64),
+    Expression(FlatEx<f64>),
+    Table { times_s: Vec<f64>, values: Vec<f64> },
 }
 
 impl Channel {
     /// The channel's value at `t_s`, in SI units.
     pub fn at(&self, t_s: f64) -> f64 {
-        match self.constant {
-            Some(c) => c,
-            None => self.expr.eval(&[t_s]).map_or(f64::NAN, |v| v * self.to_si),
+        match &self.source {
+            Source::Constant(c) => *c * self.to_si,
+            Source::Expression(e) => e.eval(&[t_s]).map_or(f64::NAN, |v| v * self.to_si),
+            Source::Table { times_s, values } => {
+                let k = times_s
+                    .partition_point(|&t| t <= t_s)
+                    .clamp(1, times_s.len() - 1);
+                let (t0, t1) = (times_s[k - 1], times_s[k]);
+                let u = ((t_s - t0) / (t1 - t0)).clamp(0.0, 1.0);
+                (values[k - 1] + u * (values[k] - values[k - 1])) * self.to_si
+            }
         }
     }
 
     /// Whether the channel is identically zero.
     pub fn is_zero(&self) -> bool {
-        self.constant == Some(0.0)
+        matches!(self.source, Source::Constant(c) if c == 0.0)
     }
 }
 
@@ -146,6 +161,14 @@ pub enum ScenarioError {
         /// toml's message (line, column, key), with a suggestion for a near-miss key.
         message: String,
     },
+    /// A profile table is unreadable or wrong.
+    #[error("{path}: {message}")]
+    Table {
+        /// The CSV file.
+        path: String,
+        /// What is wrong, with the line and column.
+        message: String,
+    },
     /// A key has a value outside what it accepts.
     #[error("{path}: {key} = {value}: expected {expected}")]
     Invalid {
@@ -203,6 +226,21 @@ struct ProfileToml {
     rate_deg_s: AnglesToml,
     #[serde(default)]
     initial: InitialToml,
+    table: Option<TableToml>,
+}
+
+/// Channels read from a CSV table; column names per channel, units in the keys.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TableToml {
+    /// The CSV file, relative to the scenario file.
+    file: String,
+    /// The column of times, in seconds.
+    time_column_s: String,
+    #[serde(default)]
+    accel_mm_s2: AxesToml,
+    #[serde(default)]
+    rate_deg_s: AnglesToml,
 }
 
 fn default_sample_interval_ms() -> f64 {
@@ -351,50 +389,84 @@ impl Scenario {
                 ),
             ));
         }
-        let channel =
-            |key: &str, text: &Option<String>, to_si: f64| -> Result<Channel, ScenarioError> {
-                let text = text.as_deref().unwrap_or("0");
-                let expr = exmex::parse::<f64>(text).map_err(|e| {
-                    invalid(
+        // The CSV table, when there is one: its times and the columns it is asked for.
+        let table = match &p.table {
+            None => None,
+            Some(t) => Some(read_table(path, t, duration_s)?),
+        };
+        let channel = |key: &str,
+                       text: &Option<String>,
+                       column: &Option<String>,
+                       to_si: f64|
+         -> Result<Channel, ScenarioError> {
+            if let (Some(_), Some(c)) = (text, column) {
+                return Err(invalid(
+                    key,
+                    format!("an expression and the table column `{c}`"),
+                    "one source per channel",
+                ));
+            }
+            if let (Some(column), Some((file, times_s, columns))) = (column, &table) {
+                let values = columns
+                    .iter()
+                    .find(|(name, _)| name == column)
+                    .map(|(_, v)| v.clone())
+                    .expect("read_table reads every declared column");
+                return Ok(Channel {
+                    text: format!("{file}, column `{column}`"),
+                    source: Source::Table {
+                        times_s: times_s.clone(),
+                        values,
+                    },
+                    to_si,
+                });
+            }
+            let text = text.as_deref().unwrap_or("0");
+            let expr = exmex::parse::<f64>(text).map_err(|e| {
+                invalid(
+                    key,
+                    format!("\"{text}\""),
+                    &format!("an expression in t, such as \"1000*cos(10*t)\" ({e})"),
+                )
+            })?;
+            let source = match expr.var_names() {
+                [] => Source::Constant(
+                    expr.eval(&[])
+                        .map_err(|e| invalid(key, format!("\"{text}\""), &e.to_string()))?,
+                ),
+                [t] if t == "t" => Source::Expression(expr),
+                names => {
+                    return Err(invalid(
                         key,
                         format!("\"{text}\""),
-                        &format!("an expression in t, such as \"1000*cos(10*t)\" ({e})"),
-                    )
-                })?;
-                let constant = match expr.var_names() {
-                    [] => Some(
-                        expr.eval(&[])
-                            .map_err(|e| invalid(key, format!("\"{text}\""), &e.to_string()))?
-                            * to_si,
-                    ),
-                    [t] if t == "t" => None,
-                    names => {
-                        return Err(invalid(
-                            key,
-                            format!("\"{text}\""),
-                            &format!("an expression in t alone, not in {names:?}"),
-                        ));
-                    }
-                };
-                Ok(Channel {
-                    text: text.to_string(),
-                    constant,
-                    expr,
-                    to_si,
-                })
+                        &format!("an expression in t alone, not in {names:?}"),
+                    ));
+                }
             };
+            Ok(Channel {
+                text: text.to_string(),
+                source,
+                to_si,
+            })
+        };
+        let none = AxesToml::default();
+        let none_angles = AnglesToml::default();
+        let (ta, tr) = p
+            .table
+            .as_ref()
+            .map_or((&none, &none_angles), |t| (&t.accel_mm_s2, &t.rate_deg_s));
         let a = &p.accel_mm_s2;
         let accel = [
-            channel("profile.accel_mm_s2.x", &a.x, 1e-3)?,
-            channel("profile.accel_mm_s2.y", &a.y, 1e-3)?,
-            channel("profile.accel_mm_s2.z", &a.z, 1e-3)?,
+            channel("profile.accel_mm_s2.x", &a.x, &ta.x, 1e-3)?,
+            channel("profile.accel_mm_s2.y", &a.y, &ta.y, 1e-3)?,
+            channel("profile.accel_mm_s2.z", &a.z, &ta.z, 1e-3)?,
         ];
         let r = &p.rate_deg_s;
         let deg = 1f64.to_radians();
         let rate = [
-            channel("profile.rate_deg_s.roll", &r.roll, deg)?,
-            channel("profile.rate_deg_s.pitch", &r.pitch, deg)?,
-            channel("profile.rate_deg_s.yaw", &r.yaw, deg)?,
+            channel("profile.rate_deg_s.roll", &r.roll, &tr.roll, deg)?,
+            channel("profile.rate_deg_s.pitch", &r.pitch, &tr.pitch, deg)?,
+            channel("profile.rate_deg_s.yaw", &r.yaw, &tr.yaw, deg)?,
         ];
         let vector = |key: &str, v: [f64; 3], to_si: f64| {
             if v.iter().all(|x| x.is_finite()) {
@@ -497,4 +569,96 @@ impl Scenario {
             simulation,
         })
     }
+}
+
+/// The table's file name, its times (s) and each declared column's values.
+type Table = (String, Vec<f64>, Vec<(String, Vec<f64>)>);
+
+/// Reads the CSV table of `t`, resolved beside the scenario file `scenario_path`: the
+/// time column and every column the table declares. Refuses a missing column, a value
+/// that is not a finite number, times that do not increase, or a table that ends
+/// before the profile (naming the file, line and column).
+fn read_table(scenario_path: &str, t: &TableToml, duration_s: f64) -> Result<Table, ScenarioError> {
+    let file = Path::new(scenario_path)
+        .parent()
+        .unwrap_or(Path::new(""))
+        .join(&t.file);
+    let name = file.display().to_string();
+    let bad = |message: String| ScenarioError::Table {
+        path: name.clone(),
+        message,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(&file)
+        .map_err(|e| bad(format!("cannot read: {e}")))?;
+    let headers = reader.headers().map_err(|e| bad(e.to_string()))?.clone();
+    let declared: Vec<&String> = [
+        &t.accel_mm_s2.x,
+        &t.accel_mm_s2.y,
+        &t.accel_mm_s2.z,
+        &t.rate_deg_s.roll,
+        &t.rate_deg_s.pitch,
+        &t.rate_deg_s.yaw,
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let index = |column: &str| {
+        headers.iter().position(|h| h == column).ok_or_else(|| {
+            bad(format!(
+                "no column `{column}`; the header has {:?}",
+                headers.iter().collect::<Vec<_>>()
+            ))
+        })
+    };
+    let time_index = index(&t.time_column_s)?;
+    let indices: Vec<usize> = declared
+        .iter()
+        .map(|c| index(c))
+        .collect::<Result<_, _>>()?;
+    let mut times: Vec<f64> = Vec::new();
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); declared.len()];
+    for (row, record) in reader.records().enumerate() {
+        let line = row + 2;
+        let record = record.map_err(|e| bad(format!("line {line}: {e}")))?;
+        let number = |i: usize, column: &str| -> Result<f64, ScenarioError> {
+            let text = record.get(i).unwrap_or("");
+            match text.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(bad(format!(
+                    "line {line}, column `{column}`: \"{text}\" is not a finite number"
+                ))),
+            }
+        };
+        let time = number(time_index, &t.time_column_s)?;
+        if let Some(&last) = times.last()
+            && time <= last
+        {
+            return Err(bad(format!(
+                "line {line}, column `{}`: time {time} s does not increase (after {last} s)",
+                t.time_column_s
+            )));
+        }
+        times.push(time);
+        for (k, &i) in indices.iter().enumerate() {
+            columns[k].push(number(i, declared[k])?);
+        }
+    }
+    match (times.first(), times.last()) {
+        (Some(&first), Some(&last)) if times.len() >= 2 && first <= 0.0 && last >= duration_s => {}
+        _ => {
+            return Err(bad(format!(
+                "the table's times must cover the profile, 0 to {duration_s} s, with at least two rows; they run from {:?} to {:?} s",
+                times.first(),
+                times.last()
+            )));
+        }
+    }
+    let named = declared
+        .iter()
+        .map(|c| c.to_string())
+        .zip(columns)
+        .collect();
+    Ok((t.file.clone(), times, named))
 }
