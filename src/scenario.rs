@@ -57,7 +57,7 @@ pub struct Channel {
 #[derive(Clone, Debug)]
 enum Source {
     Constant(f64),
-    Expression(FlatEx<f64>),
+    Expression(Box<FlatEx<f64>>),
     Table { times_s: Vec<f64>, values: Vec<f64> },
 }
 
@@ -434,7 +434,7 @@ impl Scenario {
                     expr.eval(&[])
                         .map_err(|e| invalid(key, format!("\"{text}\""), &e.to_string()))?,
                 ),
-                [t] if t == "t" => Source::Expression(expr),
+                [t] if t == "t" => Source::Expression(Box::new(expr)),
                 names => {
                     return Err(invalid(
                         key,
