@@ -502,6 +502,48 @@ fn sim_cmd(model: &RigModel, path: &Path) -> Result<bool> {
         (track_sq / n).sqrt() * 1e3,
         track_max * 1e3
     );
+    // At rest at the start pose: the settled efforts against virtual work, and the noise
+    // floor of the plate-acceleration readout.
+    let mut hold = SimRig::new(model, &start, scenario.simulation)
+        .with_context(|| path.display().to_string())?;
+    let setpoint = card.setpoint(0.0);
+    let (mut last, mut noise_sq, mut noise_n) = (None, 0.0, 0usize);
+    for k in 0..1000 {
+        let r = hold.step(&setpoint, &[0.0; 6])?;
+        if k >= 500 {
+            noise_sq += r.plate.accel_at(&nalgebra::Vector3::zeros()).norm_squared();
+            noise_n += 1;
+        }
+        last = Some(r);
+    }
+    if let (Some(r), Some(expected)) = (
+        last,
+        kinematics::static_actuator_forces(
+            model,
+            &hold.plate_pose(),
+            scenario.simulation.gravity_m_s2,
+        ),
+    ) {
+        let force = expected.rows(0, 3).amax();
+        let scale = [
+            force,
+            expected
+                .rows(3, 3)
+                .amax()
+                .max(force * g.characteristic_length_m),
+        ];
+        let worst = (0..6)
+            .map(|c| (r.effort[c] - expected[c]).abs() / scale[c / 3])
+            .fold(0.0, f64::max);
+        println!(
+            "  static efforts vs virtual work   {:.2e} of the largest (at rest at the start pose)",
+            worst
+        );
+    }
+    println!(
+        "  plate-acceleration noise at rest {:.2e} m/s² RMS",
+        (noise_sq / noise_n.max(1) as f64).sqrt()
+    );
     let saturated = run.saturated_steps();
     for (c, count) in saturated.iter().enumerate() {
         if *count > 0 {

@@ -86,14 +86,20 @@ pub struct SimOptions {
     pub dt_s: f64,
     /// Gravity along Z (m/s²) (default −9.81).
     pub gravity_m_s2: f64,
-    /// rapier solver iterations (substeps) per step (default 3). Measured on the mixed
-    /// six-axis motion without projection: 2 leave a 1.03 µm loop gap at 44 µs a step,
-    /// 3 hold 0.46 µm at 67 µs, 4 hold 0.26 µm at 85 µs.
+    /// rapier solver iterations, i.e. substeps, per step (default 2). Each costs about
+    /// 20 µs (the multibody's dynamics are rebuilt per substep) and halves the time
+    /// discretisation: against an 8-substep run of the mixed six-axis motion the plate
+    /// deviates by 77 µm with 1, 33 µm with 2, 18 µm with 3.
     pub solver_iterations: usize,
+    /// Constraint (PGS) iterations inside each substep (default 4). Cheap; they close
+    /// the loops: with 2 substeps the mixed run's largest gap is 1.03 µm with 1
+    /// iteration, 0.096 µm with 2 and 0.023 µm with 4.
+    pub constraint_iterations: usize,
     /// Project the open legs back onto the plate after every step (default false).
     /// It closes the loop to the URDF's rounding at any iteration count, but it was
     /// measured to cost dynamic fidelity: held by its static forces alone, the plate
-    /// drifts 16 µm in 0.3 s with 2 iterations and the projection, 0.25 µm without.
+    /// drifts 16 µm in 0.3 s with 2 substeps of 1 constraint iteration and the
+    /// projection, 0.25 µm without.
     pub project_closures: bool,
     /// Servo gains.
     pub gains: ServoGains,
@@ -104,7 +110,8 @@ impl Default for SimOptions {
         Self {
             dt_s: 1e-3,
             gravity_m_s2: -9.81,
-            solver_iterations: 3,
+            solver_iterations: 2,
+            constraint_iterations: 4,
             project_closures: false,
             gains: ServoGains::default(),
         }
@@ -277,6 +284,14 @@ impl SimRig {
             });
         }
         world.integration_parameters.num_solver_iterations = options.solver_iterations;
+        if options.constraint_iterations == 0 {
+            return Err(PhysicsError::BadOption {
+                option: "constraint_iterations",
+                value: 0.0,
+                expected: "at least 1",
+            });
+        }
+        world.integration_parameters.num_internal_pgs_iterations = options.constraint_iterations;
 
         // Links inside the tree leg's ball are dropped: their joints become one spherical joint.
         let tree_rod = model.legs[model.tree_leg].rod_link;

@@ -29,7 +29,8 @@
 //!
 //! [simulation]
 //! dt_ms = 1.0                       # physics step (default 1)
-//! solver_iterations = 3             # rapier substeps (default 3)
+//! solver_iterations = 2             # rapier substeps (default 2)
+//! constraint_iterations = 4         # constraint iterations per substep (default 4)
 //! project_closures = false          # post-step closure projection (default false)
 //! ```
 
@@ -202,6 +203,7 @@ struct ScenarioToml {
 struct SimulationToml {
     dt_ms: Option<f64>,
     solver_iterations: Option<usize>,
+    constraint_iterations: Option<usize>,
     project_closures: Option<bool>,
 }
 
@@ -549,9 +551,21 @@ impl Scenario {
             }
             Some(n) => n,
         };
+        let constraint_iterations = match sim.constraint_iterations {
+            None => defaults.constraint_iterations,
+            Some(0) => {
+                return Err(invalid(
+                    "simulation.constraint_iterations",
+                    "0".into(),
+                    "at least 1",
+                ));
+            }
+            Some(n) => n,
+        };
         let simulation = crate::physics::SimOptions {
             dt_s,
             solver_iterations,
+            constraint_iterations,
             project_closures: sim.project_closures.unwrap_or(defaults.project_closures),
             gains: servo,
             ..defaults
