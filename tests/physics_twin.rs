@@ -228,3 +228,20 @@ fn a_non_finite_state_stops_the_run_naming_time_and_quantity() {
         other => panic!("{other}"),
     }
 }
+
+/// Deterministic: the same input gives bit-identical runs.
+#[test]
+fn the_same_input_gives_the_same_run() {
+    use twin::{card::Card, physics, profile, scenario::Scenario, setpoints};
+    let model = common::sp100d();
+    let g = &model.geometry;
+    let s = Scenario::load(common::repo_path("scenarios/fig6_1d_roll.toml")).unwrap();
+    let t = profile::integrate(&s.profile, &g.home).unwrap();
+    let plan = setpoints::plan(&model, &t, s.controller.contour_interval_s);
+    let card = Card::new(&plan.setpoints, &s.controller);
+    let run = || {
+        let mut rig = SimRig::new(&model, &g.home, SimOptions::default()).unwrap();
+        physics::simulate(&mut rig, &card, 1.0).samples
+    };
+    assert_eq!(run(), run());
+}
