@@ -516,28 +516,16 @@ fn sim_cmd(model: &RigModel, path: &Path) -> Result<bool> {
         }
         last = Some(r);
     }
-    if let (Some(r), Some(expected)) = (
-        last,
-        kinematics::static_actuator_forces(
+    if let Some(worst) = last.and_then(|r| {
+        physics::static_error(
             model,
             &hold.plate_pose(),
+            &r.effort,
             scenario.simulation.gravity_m_s2,
-        ),
-    ) {
-        let force = expected.rows(0, 3).amax();
-        let scale = [
-            force,
-            expected
-                .rows(3, 3)
-                .amax()
-                .max(force * g.characteristic_length_m),
-        ];
-        let worst = (0..6)
-            .map(|c| (r.effort[c] - expected[c]).abs() / scale[c / 3])
-            .fold(0.0, f64::max);
+        )
+    }) {
         println!(
-            "  static efforts vs virtual work   {:.2e} of the largest (at rest at the start pose)",
-            worst
+            "  static efforts vs virtual work   {worst:.2e} of the largest (at rest at the start pose)"
         );
     }
     println!(

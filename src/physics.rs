@@ -276,21 +276,19 @@ impl SimRig {
         let mut world = PhysicsWorld::new();
         world.gravity = DVec3::new(0.0, 0.0, options.gravity_m_s2);
         world.integration_parameters.dt = options.dt_s;
-        if options.solver_iterations == 0 {
-            return Err(PhysicsError::BadOption {
-                option: "solver_iterations",
-                value: 0.0,
-                expected: "at least 1",
-            });
+        for (option, value) in [
+            ("solver_iterations", options.solver_iterations),
+            ("constraint_iterations", options.constraint_iterations),
+        ] {
+            if value == 0 {
+                return Err(PhysicsError::BadOption {
+                    option,
+                    value: 0.0,
+                    expected: "at least 1",
+                });
+            }
         }
         world.integration_parameters.num_solver_iterations = options.solver_iterations;
-        if options.constraint_iterations == 0 {
-            return Err(PhysicsError::BadOption {
-                option: "constraint_iterations",
-                value: 0.0,
-                expected: "at least 1",
-            });
-        }
         world.integration_parameters.num_internal_pgs_iterations = options.constraint_iterations;
 
         // Links inside the tree leg's ball are dropped: their joints become one spherical joint.
@@ -895,4 +893,31 @@ pub fn simulate(rig: &mut SimRig, card: &crate::card::Card, duration_s: f64) -> 
         samples,
         error: None,
     }
+}
+
+/// How far `effort` is from the static forces that virtual work gives at `pose` under
+/// `gravity_z_m_s2` ([`kinematics::static_actuator_forces`]): the largest difference,
+/// forces relative to the largest leg force and torques relative to the largest of the
+/// torques and that force's moment over the plate radius (at home the torques vanish
+/// by symmetry and cannot be their own scale). `None` at a singular pose.
+pub fn static_error(
+    model: &RigModel,
+    pose: &PlatePose,
+    effort: &[f64; 6],
+    gravity_z_m_s2: f64,
+) -> Option<f64> {
+    let expected = kinematics::static_actuator_forces(model, pose, gravity_z_m_s2)?;
+    let force = expected.rows(0, 3).amax();
+    let scale = [
+        force,
+        expected
+            .rows(3, 3)
+            .amax()
+            .max(force * model.geometry.characteristic_length_m),
+    ];
+    Some(
+        (0..6)
+            .map(|c| (effort[c] - expected[c]).abs() / scale[c / 3])
+            .fold(0.0, f64::max),
+    )
 }

@@ -72,27 +72,13 @@ fn static_equilibrium_matches_virtual_work() {
             report.closure_gap_m
         );
         let settled = rig.plate_pose();
+        let error = twin::physics::static_error(&model, &settled, &report.effort, -9.81).unwrap();
         let expected = kinematics::static_actuator_forces(&model, &settled, -9.81).unwrap();
-        // Forces are compared with the largest leg force; torques with the largest of the
-        // torques and the moment of that force over the plate's radius (at home the
-        // torques vanish by symmetry, so they cannot be their own scale).
-        let force = expected.rows(0, 3).amax();
-        let scale = [
-            force,
-            expected
-                .rows(3, 3)
-                .amax()
-                .max(force * model.geometry.characteristic_length_m),
-        ];
-        for c in 0..6 {
-            let error = (report.effort[c] - expected[c]).abs() / scale[c / 3];
-            assert!(
-                error <= STATIC_RELATIVE,
-                "actuator {c}: sim {} vs virtual work {}",
-                report.effort[c],
-                expected[c]
-            );
-        }
+        assert!(
+            error <= STATIC_RELATIVE,
+            "sim {:?} vs virtual work {expected}",
+            report.effort
+        );
         // FK of the encoders gives the simulated plate.
         let g = &model.geometry;
         let home = kinematics::inverse(g, &g.home);
