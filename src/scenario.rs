@@ -123,8 +123,6 @@ pub struct Controller {
     pub actual_interval_s: f64,
     /// Interpolation between points.
     pub interpolation: Interpolation,
-    /// The six servos' gains.
-    pub servo: crate::physics::ServoGains,
 }
 
 /// A loaded, validated scenario.
@@ -138,7 +136,8 @@ pub struct Scenario {
     pub profile: Profile,
     /// The motion controller.
     pub controller: Controller,
-    /// Physics options (time step, solver); the servo gains come from `controller`.
+    /// Physics options: time step, solver, and the servo gains read from
+    /// `[controller.servo]`.
     pub simulation: crate::physics::SimOptions,
 }
 
@@ -578,7 +577,6 @@ impl Scenario {
                 contour_interval_s,
                 actual_interval_s,
                 interpolation: c.interpolation,
-                servo,
             },
             simulation,
         })

@@ -22,7 +22,6 @@ fn controller(actual_interval_s: f64, interpolation: Interpolation) -> Controlle
         contour_interval_s: 0.01,
         actual_interval_s,
         interpolation,
-        servo: Default::default(),
     }
 }
 
