@@ -13,12 +13,14 @@
 //!   and the set-point table for the motion card;
 //! - [`card`]: stage 4, the motion card playing the set-points at its real interval;
 //! - [`physics`]: the physics twin, the rig as a rapier multibody with servo actuators;
+//! - [`imu`]: the virtual AR10 IMU on the plate, read from the physics twin;
 //! - [`calibrate`]: least-squares fit of the rig's geometry to reference IK cases;
 //! - [`regress`]: the thesis regressions, figure by figure.
 #![warn(missing_docs)]
 
 pub mod calibrate;
 pub mod card;
+pub mod imu;
 pub mod interference;
 pub mod kinematics;
 pub mod model;

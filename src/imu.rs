@@ -1,0 +1,425 @@
+//! The virtual IMU: the MEMSense AR10 on the plate (DIGEST §6), read from the physics
+//! twin's simulated plate motion, never from the command.
+//!
+//! [`ImuSpec`] is model data (a preset such as `assets/sensors/ar10.toml` and the
+//! mounting); [`ImuState`] holds the filter, the bias walk and the seeded generator.
+//! One sample goes through, per axis:
+//! 1. the sensed quantity in sensor axes: specific force f = Rᵀ(a_P − g) with
+//!    a_P = a_C + α×r + ω×(ω×r) at the sensor point, and angular velocity Rᵀω;
+//! 2. scale factor and cross-axis: (I + diag(s) + C) x;
+//! 3. bias: constant plus a first-order Gauss–Markov walk
+//!    b⁺ = e^{−dt/T} b + σ √(1 − e^{−2dt/T}) w;
+//! 4. white noise of one-sided density N: σ = N √(1/(2 dt)) per step;
+//! 5. the bandwidth: one RC pole at f_c, discretised exactly for a piecewise-constant
+//!    input, y⁺ = y + (1 − e^{−2π f_c dt}) (x − y);
+//! 6. range saturation, then the analog output V = V₀ + k x, clamped to the supply;
+//! 7. the DAQ: 16-bit over ±10 V, rounded to the nearest code and clamped;
+//! 8. converted back to physical units with the nominal sensitivity.
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::Deserialize;
+
+use crate::physics::PlateMotion;
+
+/// Standard gravity, for units in g (m/s²).
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// One sensor triad (accelerometer or gyroscope), SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TriadSpec {
+    /// Full-scale range, ± (m/s² or rad/s).
+    pub range: f64,
+    /// One-pole bandwidth (Hz).
+    pub bandwidth_hz: f64,
+    /// Scale-factor errors per axis (fraction).
+    pub scale_factor_error: Vector3<f64>,
+    /// Constant bias per axis (m/s² or rad/s).
+    pub bias: Vector3<f64>,
+    /// Cross-axis coupling, zero diagonal (fraction).
+    pub cross_axis: Matrix3<f64>,
+    /// White-noise one-sided amplitude density (unit/√Hz).
+    pub noise_density: f64,
+    /// Gauss–Markov bias σ (m/s² or rad/s).
+    pub bias_instability: f64,
+    /// Gauss–Markov correlation time (s).
+    pub bias_correlation_time_s: f64,
+    /// Output at zero input (V).
+    pub zero_v: f64,
+    /// Output per unit input (V per m/s² or V per rad/s).
+    pub sensitivity_v: f64,
+}
+
+/// The DAQ: bits over ±range.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DaqSpec {
+    /// Resolution (bits).
+    pub bits: u32,
+    /// Input range ± (V).
+    pub range_v: f64,
+    /// Sample rate (Hz).
+    pub sample_rate_hz: f64,
+}
+
+/// The sensor model: preset and mounting.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImuSpec {
+    /// Accelerometer triad.
+    pub accel: TriadSpec,
+    /// Gyroscope triad.
+    pub gyro: TriadSpec,
+    /// The DAQ.
+    pub daq: DaqSpec,
+    /// Supply voltage: the analog outputs stay within [0, supply] (V).
+    pub supply_v: f64,
+    /// `plate_from_sensor`: the sensor's pose on the plate.
+    pub plate_from_sensor: Isometry3<f64>,
+}
+
+/// A preset could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ImuError {
+    /// The file could not be read.
+    #[error("{path}: cannot read: {error}")]
+    Io {
+        /// File path.
+        path: String,
+        /// The I/O error.
+        error: std::io::Error,
+    },
+    /// Syntax, type or unknown key (toml names the line and key).
+    #[error("{path}: {message}")]
+    Toml {
+        /// File path.
+        path: String,
+        /// toml's message.
+        message: String,
+    },
+    /// A value is out of its range.
+    #[error("{path}: {key} = {value}: expected {expected}")]
+    Invalid {
+        /// File path.
+        path: String,
+        /// Dotted key.
+        key: String,
+        /// The value.
+        value: String,
+        /// What is accepted.
+        expected: &'static str,
+    },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PresetToml {
+    supply_v: f64,
+    accelerometer: AccelToml,
+    gyroscope: GyroToml,
+    daq: DaqToml,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AccelToml {
+    range_g: f64,
+    bandwidth_hz: f64,
+    scale_factor_error: [f64; 3],
+    bias_mg: [f64; 3],
+    cross_axis: [[f64; 3]; 3],
+    noise_density_ug_rthz: f64,
+    bias_instability_mg: f64,
+    bias_correlation_time_s: f64,
+    zero_v: f64,
+    sensitivity_v_per_g: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GyroToml {
+    range_deg_s: f64,
+    bandwidth_hz: f64,
+    scale_factor_error: [f64; 3],
+    bias_deg_s: [f64; 3],
+    cross_axis: [[f64; 3]; 3],
+    noise_density_deg_s_rthz: f64,
+    bias_instability_deg_s: f64,
+    bias_correlation_time_s: f64,
+    zero_v: f64,
+    sensitivity_mv_per_deg_s: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DaqToml {
+    bits: u32,
+    range_v: f64,
+    sample_rate_hz: f64,
+}
+
+impl ImuSpec {
+    /// Reads a preset (see `assets/sensors/ar10.toml`) and mounts the sensor at
+    /// `plate_from_sensor`.
+    pub fn load(
+        path: impl AsRef<Path>,
+        plate_from_sensor: Isometry3<f64>,
+    ) -> Result<Self, ImuError> {
+        let path = path.as_ref();
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|error| ImuError::Io {
+            path: p.clone(),
+            error,
+        })?;
+        Self::parse(&text, &p, plate_from_sensor)
+    }
+
+    /// Parses preset text; `path` names it in errors.
+    pub fn parse(
+        text: &str,
+        path: &str,
+        plate_from_sensor: Isometry3<f64>,
+    ) -> Result<Self, ImuError> {
+        let raw: PresetToml = toml::from_str(text).map_err(|e| ImuError::Toml {
+            path: path.to_string(),
+            message: e.to_string(),
+        })?;
+        let check = |key: &str, v: f64, ok: bool, expected: &'static str| {
+            if v.is_finite() && ok {
+                Ok(v)
+            } else {
+                Err(ImuError::Invalid {
+                    path: path.to_string(),
+                    key: key.to_string(),
+                    value: v.to_string(),
+                    expected,
+                })
+            }
+        };
+        let positive = |key: &str, v: f64| check(key, v, v > 0.0, "a finite number > 0");
+        let non_negative = |key: &str, v: f64| check(key, v, v >= 0.0, "a finite number ≥ 0");
+        let finite3 = |key: &str, v: [f64; 3]| -> Result<Vector3<f64>, ImuError> {
+            for x in v {
+                check(key, x, true, "finite numbers")?;
+            }
+            Ok(Vector3::from(v))
+        };
+        let matrix = |key: &str, m: [[f64; 3]; 3]| -> Result<Matrix3<f64>, ImuError> {
+            let mut out = Matrix3::zeros();
+            for (r, row) in m.iter().enumerate() {
+                for (c, &x) in row.iter().enumerate() {
+                    check(
+                        key,
+                        x,
+                        r != c || x == 0.0,
+                        "finite numbers with a zero diagonal",
+                    )?;
+                    out[(r, c)] = x;
+                }
+            }
+            Ok(out)
+        };
+        let a = &raw.accelerometer;
+        let g = STANDARD_GRAVITY;
+        let accel = TriadSpec {
+            range: positive("accelerometer.range_g", a.range_g)? * g,
+            bandwidth_hz: positive("accelerometer.bandwidth_hz", a.bandwidth_hz)?,
+            scale_factor_error: finite3("accelerometer.scale_factor_error", a.scale_factor_error)?,
+            bias: finite3("accelerometer.bias_mg", a.bias_mg)? * 1e-3 * g,
+            cross_axis: matrix("accelerometer.cross_axis", a.cross_axis)?,
+            noise_density: non_negative(
+                "accelerometer.noise_density_ug_rthz",
+                a.noise_density_ug_rthz,
+            )? * 1e-6
+                * g,
+            bias_instability: non_negative(
+                "accelerometer.bias_instability_mg",
+                a.bias_instability_mg,
+            )? * 1e-3
+                * g,
+            bias_correlation_time_s: positive(
+                "accelerometer.bias_correlation_time_s",
+                a.bias_correlation_time_s,
+            )?,
+            zero_v: check(
+                "accelerometer.zero_v",
+                a.zero_v,
+                (0.0..=raw.supply_v).contains(&a.zero_v),
+                "a voltage within the supply",
+            )?,
+            sensitivity_v: positive("accelerometer.sensitivity_v_per_g", a.sensitivity_v_per_g)?
+                / g,
+        };
+        let w = &raw.gyroscope;
+        let deg = 1f64.to_radians();
+        let gyro = TriadSpec {
+            range: positive("gyroscope.range_deg_s", w.range_deg_s)? * deg,
+            bandwidth_hz: positive("gyroscope.bandwidth_hz", w.bandwidth_hz)?,
+            scale_factor_error: finite3("gyroscope.scale_factor_error", w.scale_factor_error)?,
+            bias: finite3("gyroscope.bias_deg_s", w.bias_deg_s)? * deg,
+            cross_axis: matrix("gyroscope.cross_axis", w.cross_axis)?,
+            noise_density: non_negative(
+                "gyroscope.noise_density_deg_s_rthz",
+                w.noise_density_deg_s_rthz,
+            )? * deg,
+            bias_instability: non_negative(
+                "gyroscope.bias_instability_deg_s",
+                w.bias_instability_deg_s,
+            )? * deg,
+            bias_correlation_time_s: positive(
+                "gyroscope.bias_correlation_time_s",
+                w.bias_correlation_time_s,
+            )?,
+            zero_v: check(
+                "gyroscope.zero_v",
+                w.zero_v,
+                (0.0..=raw.supply_v).contains(&w.zero_v),
+                "a voltage within the supply",
+            )?,
+            sensitivity_v: positive(
+                "gyroscope.sensitivity_mv_per_deg_s",
+                w.sensitivity_mv_per_deg_s,
+            )? * 1e-3
+                / deg,
+        };
+        let d = &raw.daq;
+        let bits = d.bits;
+        if !(2..=24).contains(&bits) {
+            return Err(ImuError::Invalid {
+                path: path.to_string(),
+                key: "daq.bits".into(),
+                value: bits.to_string(),
+                expected: "2 to 24",
+            });
+        }
+        let daq = DaqSpec {
+            bits,
+            range_v: positive("daq.range_v", d.range_v)?,
+            sample_rate_hz: positive("daq.sample_rate_hz", d.sample_rate_hz)?,
+        };
+        Ok(Self {
+            accel,
+            gyro,
+            daq,
+            supply_v: positive("supply_v", raw.supply_v)?,
+            plate_from_sensor,
+        })
+    }
+
+    /// The sensed quantities in sensor axes, from the simulated plate motion: specific
+    /// force f = Rᵀ(a_P − g) at the sensor point and angular velocity Rᵀω, R being
+    /// `world_from_sensor`'s rotation; `gravity_m_s2` is g in world axes.
+    pub fn sensed(
+        &self,
+        plate: &PlateMotion,
+        gravity_m_s2: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let p_sensor = self.plate_from_sensor.translation.vector;
+        let a = plate.accel_at(&p_sensor);
+        let world_from_sensor = plate.world_from_plate * self.plate_from_sensor;
+        let r_t = world_from_sensor.rotation.inverse();
+        (r_t * (a - gravity_m_s2), r_t * plate.angvel_rad_s)
+    }
+
+    /// Where the sensor is, world frame (m).
+    pub fn position(&self, plate: &PlateMotion) -> Vector3<f64> {
+        (plate.world_from_plate * Point3::from(self.plate_from_sensor.translation.vector)).coords
+    }
+}
+
+/// One standard normal draw.
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    StandardNormal.sample(rng)
+}
+
+/// The changing state of the sensor: RC filters, bias walks, the generator.
+#[derive(Clone, Debug)]
+pub struct ImuState {
+    filter: [Vector3<f64>; 2],
+    walk: [Vector3<f64>; 2],
+    rng: ChaCha8Rng,
+    started: bool,
+}
+
+impl ImuState {
+    /// A sensor just powered up, its noise seeded with `seed`; the bias walks start
+    /// from their stationary distribution.
+    pub fn new(spec: &ImuSpec, seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut walk = [Vector3::zeros(); 2];
+        for (w, triad) in walk.iter_mut().zip([&spec.accel, &spec.gyro]) {
+            *w = Vector3::from_fn(|_, _| triad.bias_instability * normal(&mut rng));
+        }
+        Self {
+            filter: [Vector3::zeros(); 2],
+            walk,
+            rng,
+            started: false,
+        }
+    }
+}
+
+/// What the DAQ recorded at one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuSample {
+    /// Specific force, sensor axes, from the recorded voltages (m/s²).
+    pub accel_m_s2: Vector3<f64>,
+    /// Angular rate, sensor axes, from the recorded voltages (rad/s).
+    pub gyro_rad_s: Vector3<f64>,
+    /// The recorded voltages: accelerometer x, y, z, then gyroscope x, y, z (V).
+    pub volts: [f64; 6],
+}
+
+/// Advances the sensor by `dt_s` with the sensed inputs (sensor axes, SI) and returns
+/// what the DAQ records (steps 2–8 of the module doc).
+pub fn sample(
+    spec: &ImuSpec,
+    state: &mut ImuState,
+    specific_force: &Vector3<f64>,
+    rate: &Vector3<f64>,
+    dt_s: f64,
+) -> ImuSample {
+    let lsb = 2.0 * spec.daq.range_v / (1u64 << spec.daq.bits) as f64;
+    let mut volts = [0.0; 6];
+    let mut recorded = [Vector3::zeros(); 2];
+    for (k, (triad, input)) in [(&spec.accel, specific_force), (&spec.gyro, rate)]
+        .into_iter()
+        .enumerate()
+    {
+        let distorted = (Matrix3::identity()
+            + Matrix3::from_diagonal(&triad.scale_factor_error)
+            + triad.cross_axis)
+            * input;
+        let decay = (-dt_s / triad.bias_correlation_time_s).exp();
+        let kick = triad.bias_instability * (1.0 - decay * decay).sqrt();
+        let rng = &mut state.rng;
+        let walk = state.walk[k].map(|b| decay * b + kick * normal(rng));
+        state.walk[k] = walk;
+        let sigma = triad.noise_density * (0.5 / dt_s).sqrt();
+        let noise = Vector3::from_fn(|_, _| sigma * normal(&mut state.rng));
+        let analog_in = distorted + triad.bias + walk + noise;
+        let alpha = 1.0 - (-2.0 * std::f64::consts::PI * triad.bandwidth_hz * dt_s).exp();
+        if !state.started {
+            state.filter[k] = analog_in;
+        } else {
+            state.filter[k] += alpha * (analog_in - state.filter[k]);
+        }
+        for axis in 0..3 {
+            let x = state.filter[k][axis].clamp(-triad.range, triad.range);
+            let v = (triad.zero_v + triad.sensitivity_v * x).clamp(0.0, spec.supply_v);
+            let half = (1u64 << (spec.daq.bits - 1)) as f64;
+            let code = (v / lsb).round().clamp(-half, half - 1.0);
+            let v_daq = code * lsb;
+            volts[3 * k + axis] = v_daq;
+            recorded[k][axis] = (v_daq - triad.zero_v) / triad.sensitivity_v;
+        }
+    }
+    state.started = true;
+    ImuSample {
+        accel_m_s2: recorded[0],
+        gyro_rad_s: recorded[1],
+        volts,
+    }
+}
