@@ -17,6 +17,7 @@ use twin::profile::{self, Trajectory};
 use twin::regress;
 use twin::scenario::Scenario;
 use twin::setpoints::{self, Plan};
+use twin::study;
 
 #[derive(Parser)]
 #[command(
@@ -79,6 +80,15 @@ enum Command {
     Sim {
         /// Scenario file (TOML).
         scenario: PathBuf,
+    },
+    /// Rehearse the sensor test: the pipeline on the physics twin with the virtual IMU,
+    /// written to DIR (imu.csv, expected.csv, report.json) and summarised.
+    Scenario {
+        /// Scenario file (TOML) with a [sensor] table, e.g. scenarios/mixed6.toml.
+        scenario: PathBuf,
+        /// Output folder (default runs/<scenario name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Run every thesis regression; exits non-zero if any check fails.
     Regress {
@@ -554,6 +564,95 @@ fn sim_cmd(model: &RigModel, path: &Path) -> Result<bool> {
     Ok(true)
 }
 
+/// Writes `text` to `path` through a `.partial` file, so a failure leaves nothing half-written.
+fn write_atomically(path: &Path, text: &str) -> Result<()> {
+    let partial = path.with_extension("partial");
+    std::fs::write(&partial, text)
+        .with_context(|| format!("cannot write {}", partial.display()))?;
+    std::fs::rename(&partial, path)
+        .with_context(|| format!("cannot move {} to {}", partial.display(), path.display()))
+}
+
+fn scenario_cmd(model: &RigModel, path: &Path, out: Option<PathBuf>) -> Result<bool> {
+    let scenario = Scenario::load(path)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("runs").join(&scenario.name));
+    let study = study::run(model, &scenario, 10.0).with_context(|| path.display().to_string())?;
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut imu_csv = String::from(
+        "time_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s,ax_v,ay_v,az_v,wx_v,wy_v,wz_v\n",
+    );
+    let mut expected_csv = String::from(
+        "time_s,thesis_ax_m_s2,thesis_ay_m_s2,thesis_az_m_s2,thesis_wx_rad_s,thesis_wy_rad_s,thesis_wz_rad_s,physics_ax_m_s2,physics_ay_m_s2,physics_az_m_s2,physics_wx_rad_s,physics_wy_rad_s,physics_wz_rad_s\n",
+    );
+    let join = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.9e}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    for r in &study.rows {
+        imu_csv += &format!("{:.6},{},{}\n", r.time_s, join(&r.recorded), join(&r.volts));
+        expected_csv += &format!("{:.6},{},{}\n", r.time_s, join(&r.thesis), join(&r.physics));
+    }
+    let axes: serde_json::Map<String, serde_json::Value> = study::AXES
+        .iter()
+        .zip(&study.axes)
+        .map(|(name, a)| {
+            (
+                name.to_string(),
+                serde_json::to_value(a).unwrap_or_default(),
+            )
+        })
+        .collect();
+    let report = json!({
+        "scenario": scenario.name,
+        "seed": scenario.seed,
+        "twin_version": env!("CARGO_PKG_VERSION"),
+        "axes": axes,
+        "fidelity": { "loop_closure_max_m": study.loop_closure_max_m, "plate_tracking_rms_m": study.plate_tracking_rms_m },
+        "timing": {
+            "wall_s": study.wall_s,
+            "physics_steps": study.physics_steps,
+            "physics_step_mean_us": study.wall_s * 1e6 / study.physics_steps.max(1) as f64,
+        },
+    });
+    write_atomically(&dir.join("imu.csv"), &imu_csv)?;
+    write_atomically(&dir.join("expected.csv"), &expected_csv)?;
+    write_atomically(
+        &dir.join("report.json"),
+        &serde_json::to_string_pretty(&report)?,
+    )?;
+    println!(
+        "scenario `{}` (seed {}): {} DAQ samples in {}",
+        scenario.name,
+        scenario.seed,
+        study.rows.len(),
+        dir.display()
+    );
+    println!(
+        "{:<5} {:>14} {:>14} {:>12} {:>10} {:>12}",
+        "axis", "rms vs thesis", "rms vs physics", "correlation", "amplitude", "lag (deg)"
+    );
+    for (name, a) in study::AXES.iter().zip(&study.axes) {
+        println!(
+            "{name:<5} {:>14.4e} {:>14.4e} {:>12.4} {:>10.4} {:>12.3}",
+            a.rms_error_vs_thesis,
+            a.rms_error_vs_physics,
+            a.correlation_vs_thesis,
+            a.amplitude_ratio,
+            a.phase_lag_deg
+        );
+    }
+    println!(
+        "loop-closure gap {:.2e} m, plate tracking {:.3} mm RMS, {} physics steps in {:.2} s",
+        study.loop_closure_max_m,
+        study.plate_tracking_rms_m * 1e3,
+        study.physics_steps,
+        study.wall_s
+    );
+    Ok(true)
+}
+
 fn run(cli: Cli) -> Result<bool> {
     let model = load_model(&cli.model)?;
     match cli.command {
@@ -563,6 +662,7 @@ fn run(cli: Cli) -> Result<bool> {
         Command::Check { scenario } => check_cmd(&model, &scenario),
         Command::Export { scenario, out } => export_cmd(&model, &scenario, &out).map(|_| true),
         Command::Sim { scenario } => sim_cmd(&model, &scenario),
+        Command::Scenario { scenario, out } => scenario_cmd(&model, &scenario, out),
         Command::Regress {
             json,
             ch3_model,

@@ -139,6 +139,10 @@ pub struct Scenario {
     /// Physics options: time step, solver, and the servo gains read from
     /// `[controller.servo]`.
     pub simulation: crate::physics::SimOptions,
+    /// Seed of the sensor noise (`simulation.seed`, default 1).
+    pub seed: u64,
+    /// The sensor on the plate, if the scenario has one.
+    pub sensor: Option<crate::imu::ImuSpec>,
 }
 
 /// Why a scenario was refused. Each names the file; `Toml` carries toml's line and
@@ -160,6 +164,14 @@ pub enum ScenarioError {
         path: String,
         /// toml's message (line, column, key), with a suggestion for a near-miss key.
         message: String,
+    },
+    /// The sensor preset is unreadable or wrong.
+    #[error("{path}: sensor: {error}")]
+    Sensor {
+        /// The scenario file.
+        path: String,
+        /// What the preset loader said.
+        error: crate::imu::ImuError,
     },
     /// A profile table is unreadable or wrong.
     #[error("{path}: {message}")]
@@ -195,11 +207,24 @@ struct ScenarioToml {
     controller: ControllerToml,
     #[serde(default)]
     simulation: SimulationToml,
+    sensor: Option<SensorToml>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SensorToml {
+    /// The sensor preset, relative to the scenario file.
+    preset: String,
+    #[serde(default)]
+    position_mm: [f64; 3],
+    #[serde(default)]
+    rotation_deg: [f64; 3],
 }
 
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct SimulationToml {
+    seed: Option<u64>,
     dt_ms: Option<f64>,
     solver_iterations: Option<usize>,
     constraint_iterations: Option<usize>,
@@ -569,7 +594,30 @@ impl Scenario {
             gains: servo,
             ..defaults
         };
+        let sensor = match &raw.sensor {
+            None => None,
+            Some(sn) => {
+                let position = vector("sensor.position_mm", sn.position_mm, 1e-3)?;
+                let rpy = vector("sensor.rotation_deg", sn.rotation_deg, 1f64.to_radians())?;
+                let mount = nalgebra::Isometry3::from_parts(
+                    position.into(),
+                    nalgebra::UnitQuaternion::from_euler_angles(rpy.x, rpy.y, rpy.z),
+                );
+                let file = Path::new(path)
+                    .parent()
+                    .unwrap_or(Path::new(""))
+                    .join(&sn.preset);
+                Some(crate::imu::ImuSpec::load(&file, mount).map_err(|error| {
+                    ScenarioError::Sensor {
+                        path: path.to_string(),
+                        error,
+                    }
+                })?)
+            }
+        };
         Ok(Self {
+            seed: sim.seed.unwrap_or(1),
+            sensor,
             name: raw.name,
             description: raw.description,
             profile,

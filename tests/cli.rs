@@ -263,3 +263,71 @@ fn sim_refuses_a_profile_past_a_limit() {
         "{err}"
     );
 }
+
+#[test]
+fn scenario_writes_the_record_the_expectations_and_the_report() {
+    let dir = scratch("scenario");
+    let out = twin(&[
+        "scenario",
+        "scenarios/mixed6.toml",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let imu = std::fs::read_to_string(dir.join("imu.csv")).unwrap();
+    assert!(imu.starts_with("time_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s,"));
+    assert_eq!(imu.lines().count(), 1 + 10_000);
+    let expected = std::fs::read_to_string(dir.join("expected.csv")).unwrap();
+    assert!(expected.starts_with("time_s,thesis_ax_m_s2") && expected.contains("physics_wz_rad_s"));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    for axis in ["ax", "ay", "az", "wx", "wy", "wz"] {
+        for key in [
+            "rms_error_vs_thesis",
+            "rms_error_vs_physics",
+            "amplitude_ratio",
+            "phase_lag_deg",
+        ] {
+            assert!(report["axes"][axis][key].is_number(), "axes.{axis}.{key}");
+        }
+    }
+    for path in [
+        ["fidelity", "loop_closure_max_m"],
+        ["fidelity", "plate_tracking_rms_m"],
+        ["timing", "wall_s"],
+        ["timing", "physics_steps"],
+        ["timing", "physics_step_mean_us"],
+    ] {
+        assert!(report[path[0]][path[1]].is_number(), "{path:?}");
+    }
+    assert_eq!(report["seed"], 1);
+    assert_eq!(report["scenario"], "mixed6");
+    // The same scenario and seed give the same record.
+    let again = scratch("scenario-again");
+    assert!(
+        twin(&[
+            "scenario",
+            "scenarios/mixed6.toml",
+            "--out",
+            again.to_str().unwrap()
+        ])
+        .status
+        .success()
+    );
+    assert_eq!(std::fs::read_to_string(again.join("imu.csv")).unwrap(), imu);
+}
+
+#[test]
+fn scenario_without_a_sensor_is_refused() {
+    let err = one_line_error(&twin(&[
+        "scenario",
+        "scenarios/fig6_1a_px.toml",
+        "--out",
+        scratch("nosensor").to_str().unwrap(),
+    ]));
+    assert!(err.contains("no [sensor]"), "{err}");
+}

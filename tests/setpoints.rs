@@ -12,7 +12,8 @@ use twin::setpoints::{self, LimitKind};
 
 fn plan_of(text: &str) -> (twin::profile::Trajectory, setpoints::Plan) {
     let model = common::sp100d();
-    let s = Scenario::parse(text, "t.toml").unwrap();
+    // Named as if it sat in scenarios/, so that relative paths (the sensor preset) resolve.
+    let s = Scenario::parse(text, &common::repo_path("scenarios/t.toml")).unwrap();
     let t = profile::integrate(&s.profile, &model.geometry.home).unwrap();
     let p = setpoints::plan(&model, &t, s.controller.contour_interval_s);
     (t, p)
