@@ -20,7 +20,8 @@ fn pipeline_benches(c: &mut Criterion) {
     .expect("scenario");
     let scenario = Scenario::parse(
         &text.replace("duration_s = 10.0", "duration_s = 60.0"),
-        "mixed6_60s",
+        // Named as if beside mixed6.toml, so that its sensor preset resolves.
+        concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/mixed6_60s.toml"),
     )
     .expect("parses");
     assert_eq!(scenario.profile.duration_s, 60.0);

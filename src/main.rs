@@ -86,7 +86,7 @@ enum Command {
     Scenario {
         /// Scenario file (TOML) with a [sensor] table, e.g. scenarios/mixed6.toml.
         scenario: PathBuf,
-        /// Output folder (default runs/<scenario name>/).
+        /// Output folder (default: the scenario's simulation.output_dir, runs/<name>/).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -575,7 +575,7 @@ fn write_atomically(path: &Path, text: &str) -> Result<()> {
 
 fn scenario_cmd(model: &RigModel, path: &Path, out: Option<PathBuf>) -> Result<bool> {
     let scenario = Scenario::load(path)?;
-    let dir = out.unwrap_or_else(|| PathBuf::from("runs").join(&scenario.name));
+    let dir = out.unwrap_or_else(|| scenario.output_dir.clone());
     let study = study::run(model, &scenario, 10.0).with_context(|| path.display().to_string())?;
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut imu_csv = String::from(

@@ -9,7 +9,8 @@
 //! v₊ = v + h (−f₋₁ + 13f₀ + 13f₁ − f₂)/24,
 //! p₊ = p + h v + h² (−8f₋₁ + 129f₀ + 66f₁ − 7f₂)/360.
 //! Fourth order: 2e-10 of the amplitude for the thesis's 10 rad/s profiles at 1 ms.
-//! The six channels are evaluated in parallel (rayon), each once per sample.
+//! The six channels are evaluated in parallel (rayon), each once per sample, and
+//! channels with the same source once between them.
 
 use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
@@ -87,11 +88,23 @@ pub fn integrate(profile: &Profile, home: &Pose) -> Result<Trajectory, NonFinite
     let h = profile.sample_interval_s;
     let n = (profile.duration_s / h).round() as usize;
     let channels: Vec<&Channel> = profile.accel.iter().chain(&profile.rate).collect();
-    // values[c][k]: channel c at t_k.
+    // Channels with the same source (a mixed test often commands one waveform on
+    // several axes) are evaluated once.
+    let first_alike: Vec<usize> = (0..channels.len())
+        .map(|c| {
+            (0..c)
+                .find(|&d| channels[d].same_source(channels[c]))
+                .unwrap_or(c)
+        })
+        .collect();
+    // values[c][k]: channel c at t_k (empty for a channel that repeats an earlier one).
     let values: Vec<Vec<f64>> = channels
         .par_iter()
         .enumerate()
         .map(|(c, channel)| {
+            if first_alike[c] != c {
+                return Ok(Vec::new());
+            }
             (0..=n)
                 .map(|k| {
                     let t = k as f64 * h;
@@ -110,7 +123,7 @@ pub fn integrate(profile: &Profile, home: &Pose) -> Result<Trajectory, NonFinite
                 .collect()
         })
         .collect::<Result<_, _>>()?;
-    let at = |c: usize, k: usize| values[c][k];
+    let at = |c: usize, k: usize| values[first_alike[c]][k];
 
     let x_home = home.to_vector();
     let mut p = profile.initial_position_m;

@@ -79,6 +79,12 @@ impl Channel {
         }
     }
 
+    /// Whether `other` gives the same values: the same expression or table column in
+    /// the same unit.
+    pub fn same_source(&self, other: &Channel) -> bool {
+        self.text == other.text && self.to_si == other.to_si
+    }
+
     /// Whether the channel is identically zero.
     pub fn is_zero(&self) -> bool {
         matches!(self.source, Source::Constant(c) if c == 0.0)
@@ -141,6 +147,9 @@ pub struct Scenario {
     pub simulation: crate::physics::SimOptions,
     /// Seed of the sensor noise (`simulation.seed`, default 1).
     pub seed: u64,
+    /// Where `twin scenario` writes its outputs (`simulation.output_dir`, default
+    /// `runs/<name>`, relative to the working directory).
+    pub output_dir: std::path::PathBuf,
     /// The sensor on the plate, if the scenario has one.
     pub sensor: Option<crate::imu::ImuSpec>,
 }
@@ -225,6 +234,7 @@ struct SensorToml {
 #[serde(deny_unknown_fields)]
 struct SimulationToml {
     seed: Option<u64>,
+    output_dir: Option<String>,
     dt_ms: Option<f64>,
     solver_iterations: Option<usize>,
     constraint_iterations: Option<usize>,
@@ -615,7 +625,12 @@ impl Scenario {
                 })?)
             }
         };
+        let output_dir = sim.output_dir.as_ref().map_or_else(
+            || Path::new("runs").join(&raw.name),
+            std::path::PathBuf::from,
+        );
         Ok(Self {
+            output_dir,
             seed: sim.seed.unwrap_or(1),
             sensor,
             name: raw.name,
