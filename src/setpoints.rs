@@ -33,6 +33,8 @@ pub enum LimitKind {
     Position,
     /// Speed against `<limit velocity>`.
     Velocity,
+    /// Acceleration against URDF 1.2's `<limit acceleration>`, where declared.
+    Acceleration,
 }
 
 /// A stretch of time over which one joint breaks one limit.
@@ -70,12 +72,15 @@ impl std::fmt::Display for Violation {
         let (scale, unit) = match self.unit {
             "m" => (1e3, "mm"),
             "m/s" => (1e3, "mm/s"),
+            "m/s²" => (1e3, "mm/s²"),
             "rad" => (1f64.to_degrees(), "deg"),
-            _ => (1f64.to_degrees(), "deg/s"),
+            "rad/s" => (1f64.to_degrees(), "deg/s"),
+            _ => (1f64.to_degrees(), "deg/s²"),
         };
         let what = match self.kind {
             LimitKind::Position => "position",
             LimitKind::Velocity => "speed",
+            LimitKind::Acceleration => "acceleration",
         };
         write!(
             f,
@@ -319,13 +324,14 @@ fn check_joint(
     let velocity: Vec<f64> = (0..position.len())
         .map(|k| derivative(position, k, h))
         .collect();
-    let peak_velocity = velocity.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
-    let peak_acceleration =
-        (0..velocity.len()).fold(0.0, |m: f64, k| m.max(derivative(&velocity, k, h).abs()));
-    let (unit, rate_unit) = if role == Role::Prismatic {
-        ("m", "m/s")
+    let acceleration: Vec<f64> = (0..velocity.len())
+        .map(|k| derivative(&velocity, k, h))
+        .collect();
+    let peak = |v: &[f64]| v.iter().fold(0.0, |m: f64, x| m.max(x.abs()));
+    let units = if role == Role::Prismatic {
+        ["m", "m/s", "m/s²"]
     } else {
-        ("rad", "rad/s")
+        ["rad", "rad/s", "rad/s²"]
     };
     let base = Violation {
         leg,
@@ -336,32 +342,49 @@ fn check_joint(
         worst_at_s: 0.0,
         worst_value: 0.0,
         limit: 0.0,
-        unit,
+        unit: units[0],
     };
     let mut violations = Vec::new();
-    collect(
-        times,
-        position,
-        limit.lower,
-        limit.upper,
-        base.clone(),
-        &mut violations,
-    );
-    collect(
-        times,
-        &velocity,
-        -limit.velocity,
-        limit.velocity,
-        Violation {
-            kind: LimitKind::Velocity,
-            unit: rate_unit,
-            ..base
-        },
-        &mut violations,
-    );
+    let checks = [
+        (
+            LimitKind::Position,
+            position,
+            limit.lower,
+            limit.upper,
+            units[0],
+        ),
+        (
+            LimitKind::Velocity,
+            &velocity[..],
+            -limit.velocity,
+            limit.velocity,
+            units[1],
+        ),
+        (
+            LimitKind::Acceleration,
+            &acceleration[..],
+            -limit.acceleration,
+            limit.acceleration,
+            units[2],
+        ),
+    ];
+    for (kind, series, lower, upper, unit) in checks {
+        collect(
+            times,
+            series,
+            lower,
+            upper,
+            Violation {
+                kind,
+                unit,
+                ..base.clone()
+            },
+            &mut violations,
+        );
+    }
     JointCheck {
-        peak_velocity,
-        peak_acceleration,
+        peak_velocity: peak(&velocity),
+        peak_acceleration: peak(&acceleration),
         violations,
     }
 }

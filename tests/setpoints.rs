@@ -119,3 +119,45 @@ fn csv_states_units_in_its_header() {
     );
     assert_eq!(text.lines().count(), 1 + 3);
 }
+
+#[test]
+fn a_urdf_acceleration_limit_is_checked() {
+    // URDF 1.2 declares accelerations in <limit>; URDF 1.0 (models/sp100d.urdf) cannot.
+    let text = std::fs::read_to_string(common::repo_path("models/sp100d.urdf"))
+        .unwrap()
+        .replacen(
+            "<robot name=\"sp100d\"",
+            "<robot name=\"sp100d\" version=\"1.2\"",
+            1,
+        )
+        .replacen(
+            "effort=\"600\" velocity=\"0.5\"/>",
+            "effort=\"600\" velocity=\"0.5\" acceleration=\"1.0\"/>",
+            1,
+        );
+    let model = twin::model::RigModel::from_urdf_str(&text, "a.urdf").unwrap();
+    assert_eq!(model.legs[0].prismatic.acceleration, 1.0);
+    assert!(
+        common::sp100d().legs[0]
+            .prismatic
+            .acceleration
+            .is_infinite()
+    );
+    let s = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
+    let t = profile::integrate(&s.profile, &model.geometry.home).unwrap();
+    let plan = setpoints::plan(&model, &t, s.controller.contour_interval_s);
+    // Leg 1's stroke accelerates at up to 2.1 m/s² in the mixed test.
+    let v = plan
+        .violations
+        .iter()
+        .find(|v| v.kind == LimitKind::Acceleration)
+        .expect("an acceleration violation");
+    assert_eq!(
+        (v.leg, v.joint.as_str(), v.limit.abs()),
+        (1, "leg1_prismatic", 1.0)
+    );
+    assert!(
+        v.to_string().contains("acceleration") && v.to_string().contains("mm/s²"),
+        "{v}"
+    );
+}

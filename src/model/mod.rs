@@ -51,6 +51,9 @@ pub struct JointLimit {
     pub effort: f64,
     /// Largest speed (m/s or rad/s).
     pub velocity: f64,
+    /// Largest acceleration (m/s² or rad/s²): URDF 1.2's `<limit acceleration>`,
+    /// infinite where the URDF declares none (URDF 1.0 cannot).
+    pub acceleration: f64,
 }
 
 /// A link: a rigid body of the tree.

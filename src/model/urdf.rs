@@ -259,6 +259,13 @@ fn joint(
                 ),
             ));
         }
+        if l.acceleration.is_nan() || l.acceleration <= 0.0 {
+            return Err(src.invalid(
+                "joint",
+                &j.name,
+                format!("limit acceleration {} must be > 0", l.acceleration),
+            ));
+        }
         if l.effort < 0.0 || l.velocity <= 0.0 {
             return Err(src.invalid(
                 "joint",
@@ -275,6 +282,7 @@ fn joint(
             upper: l.upper,
             effort: l.effort,
             velocity: l.velocity,
+            acceleration: l.acceleration,
         })
     };
     Ok(Joint {
