@@ -68,6 +68,21 @@ impl Card {
         self.points.saturating_sub(1) as f64 * self.actual_interval_s
     }
 
+    /// The set-point at `t_s` and its rate, the rate by a central difference of the
+    /// card's output (one-sided at t = 0): what the servos follow, with feed-forward.
+    pub fn setpoint_and_velocity(&self, t_s: f64) -> ([f64; 6], [f64; 6]) {
+        const DIFF_S: f64 = 1e-6;
+        let (ahead, behind) = (
+            self.setpoint(t_s + DIFF_S),
+            self.setpoint((t_s - DIFF_S).max(0.0)),
+        );
+        let span = t_s + DIFF_S - (t_s - DIFF_S).max(0.0);
+        (
+            self.setpoint(t_s),
+            std::array::from_fn(|c| (ahead[c] - behind[c]) / span),
+        )
+    }
+
     /// The set-point the card outputs at `t_s` (changes from home: m, m, m, rad, rad, rad).
     pub fn setpoint(&self, t_s: f64) -> [f64; 6] {
         if t_s >= self.duration_s() {

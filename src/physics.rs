@@ -407,22 +407,15 @@ impl SimRig {
         }
 
         // Actuators in q order: three prismatics, then three active revolutes.
-        let find = |name: &str| {
-            model
-                .joints
-                .iter()
-                .position(|j| j.name == name)
-                .expect("leg joints exist")
-        };
         let mut actuators = Vec::new();
         for prismatic in [true, false] {
             for leg in &model.legs {
-                let limit = if prismatic {
-                    &leg.prismatic
+                let [active, _, prismatic_joint] = leg.joint_indices;
+                let (limit, k) = if prismatic {
+                    (&leg.prismatic, prismatic_joint)
                 } else {
-                    &leg.active
+                    (&leg.active, active)
                 };
-                let k = find(&limit.joint);
                 let j = &model.joints[k];
                 actuators.push(Actuator {
                     joint: j.name.clone(),
@@ -441,18 +434,10 @@ impl SimRig {
         let open_legs = (0..3)
             .filter(|&i| i != model.tree_leg)
             .map(|i| {
-                let leg = &model.legs[i];
-                let handle = |name: &str| {
-                    joint_handles[find(name)].expect("leg joints are multibody joints")
-                };
-                (
-                    i,
-                    [
-                        handle(&leg.active.joint),
-                        handle(&leg.passive.joint),
-                        handle(&leg.prismatic.joint),
-                    ],
-                )
+                let handles = model.legs[i]
+                    .joint_indices
+                    .map(|k| joint_handles[k].expect("leg joints are multibody joints"));
+                (i, handles)
             })
             .collect();
         let home_length_m = kinematics::inverse(g, &g.home).leg_length_m;
@@ -487,21 +472,14 @@ impl SimRig {
         joint_handles: &[Option<MultibodyJointHandle>],
         ball: MultibodyJointHandle,
     ) {
-        let home = kinematics::inverse(&model.geometry, &model.geometry.home);
-        let find = |name: &str| {
-            model
-                .joints
-                .iter()
-                .position(|j| j.name == name)
-                .expect("leg joints exist")
-        };
         let mut values = Vec::new();
         for (i, leg) in model.legs.iter().enumerate() {
-            values.push((find(&leg.active.joint), q.theta_rad[i]));
-            values.push((find(&leg.passive.joint), q.passive_rad[i]));
+            let [active, passive, prismatic] = leg.joint_indices;
+            values.push((active, q.theta_rad[i]));
+            values.push((passive, q.passive_rad[i]));
             values.push((
-                find(&leg.prismatic.joint),
-                q.leg_length_m[i] - home.leg_length_m[i],
+                prismatic,
+                q.leg_length_m[i] - model.geometry.legs[i].home_length_m,
             ));
         }
         for (k, value) in values {
@@ -858,22 +836,13 @@ impl SimRun {
     }
 }
 
-/// Runs `rig` for `duration_s`, its servos following `card` (set-point velocity by a
-/// central difference of the card's output).
+/// Runs `rig` for `duration_s`, its servos following `card`.
 pub fn simulate(rig: &mut SimRig, card: &crate::card::Card, duration_s: f64) -> SimRun {
     let dt = rig.options.dt_s;
     let steps = (duration_s / dt).round() as usize;
     let mut samples = Vec::with_capacity(steps);
-    const DIFF_S: f64 = 1e-6;
     for k in 0..steps {
-        let t = k as f64 * dt;
-        let setpoint = card.setpoint(t);
-        let (ahead, behind) = (
-            card.setpoint(t + DIFF_S),
-            card.setpoint((t - DIFF_S).max(0.0)),
-        );
-        let span = t + DIFF_S - (t - DIFF_S).max(0.0);
-        let velocity: [f64; 6] = std::array::from_fn(|c| (ahead[c] - behind[c]) / span);
+        let (setpoint, velocity) = card.setpoint_and_velocity(k as f64 * dt);
         match rig.step(&setpoint, &velocity) {
             Ok(report) => samples.push(SimSample {
                 time_s: rig.time_s,

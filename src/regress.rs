@@ -382,21 +382,10 @@ pub struct SingleAxisResult {
     pub joint: String,
 }
 
-/// Least-squares a cos ωt + b sin ωt + c over `(t, y)`; returns (amplitude, phase) with
-/// y ≈ A cos(ωt − φ) + c.
+/// [`crate::study::fit_sinusoid`] over `(t, y)` pairs.
 fn fit_sinusoid(samples: &[(f64, f64)], omega: f64) -> (f64, f64) {
-    let mut ata = nalgebra::Matrix3::zeros();
-    let mut atb = nalgebra::Vector3::zeros();
-    for &(t, y) in samples {
-        let row = nalgebra::Vector3::new((omega * t).cos(), (omega * t).sin(), 1.0);
-        ata += row * row.transpose();
-        atb += row * y;
-    }
-    let x = ata
-        .lu()
-        .solve(&atb)
-        .unwrap_or_else(nalgebra::Vector3::zeros);
-    (x[0].hypot(x[1]), x[1].atan2(x[0]))
+    let (t, y): (Vec<f64>, Vec<f64>) = samples.iter().copied().unzip();
+    crate::study::fit_sinusoid(&t, &y, omega)
 }
 
 /// Runs one single-axis scenario on the physics twin and reads the lag period by period:

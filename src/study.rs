@@ -160,8 +160,9 @@ fn expected(
     )
 }
 
-/// Least-squares a cos ωt + b sin ωt + c; returns (amplitude, phase) of A cos(ωt − φ).
-fn fit(t: &[f64], y: &[f64], omega: f64) -> (f64, f64) {
+/// Least-squares a cos ωt + b sin ωt + c over samples (t, y); returns the amplitude and
+/// phase of y ≈ A cos(ωt − φ) + c.
+pub fn fit_sinusoid(t: &[f64], y: &[f64], omega: f64) -> (f64, f64) {
     let mut ata = nalgebra::Matrix3::zeros();
     let mut atb = Vector3::zeros();
     for (&tt, &yy) in t.iter().zip(y) {
@@ -184,8 +185,8 @@ fn compare(t: &[f64], got: &[f64], want: &[f64], omega: f64) -> (f64, f64, f64, 
     let var_g: f64 = got.iter().map(|g| (g - mg).powi(2)).sum();
     let var_w: f64 = want.iter().map(|w| (w - mw).powi(2)).sum();
     let correlation = cov / (var_g * var_w).sqrt();
-    let (amp_g, ph_g) = fit(t, got, omega);
-    let (amp_w, ph_w) = fit(t, want, omega);
+    let (amp_g, ph_g) = fit_sinusoid(t, got, omega);
+    let (amp_w, ph_w) = fit_sinusoid(t, want, omega);
     let lag = ((ph_g - ph_w + PI).rem_euclid(2.0 * PI) - PI).to_degrees();
     (rms, max, correlation, amp_g / amp_w, lag)
 }
@@ -218,16 +219,8 @@ pub fn run(model: &RigModel, scenario: &Scenario, omega_rad_s: f64) -> Result<St
     let steps = (scenario.profile.duration_s / dt).round() as usize;
     let mut rows = Vec::with_capacity(steps / every + 1);
     let (mut gap, mut track_sq) = (0.0f64, 0.0);
-    const DIFF_S: f64 = 1e-6;
     for k in 0..steps {
-        let t = k as f64 * dt;
-        let setpoint = card.setpoint(t);
-        let (ahead, behind) = (
-            card.setpoint(t + DIFF_S),
-            card.setpoint((t - DIFF_S).max(0.0)),
-        );
-        let span = t + DIFF_S - (t - DIFF_S).max(0.0);
-        let velocity: [f64; 6] = std::array::from_fn(|c| (ahead[c] - behind[c]) / span);
+        let (setpoint, velocity) = card.setpoint_and_velocity(k as f64 * dt);
         let report = rig
             .step(&setpoint, &velocity)
             .map_err(|e| StudyError::Failed(e.to_string()))?;
