@@ -760,6 +760,17 @@ impl SimRig {
         }
     }
 
+    /// Holds `setpoint` for `duration_s`, then restarts the clock at zero: the rig at
+    /// rest on its servos, as a test begins.
+    pub fn settle(&mut self, setpoint: &[f64; 6], duration_s: f64) -> Result<(), PhysicsError> {
+        let steps = (duration_s / self.options.dt_s).round() as usize;
+        for _ in 0..steps {
+            self.step(setpoint, &[0.0; 6])?;
+        }
+        self.time_s = 0.0;
+        Ok(())
+    }
+
     fn gains_of(&self, a: &Actuator, gains: &ServoGains) -> (f64, f64) {
         if a.prismatic {
             (gains.prismatic_kp_n_m, gains.prismatic_kd_n_s_m)
@@ -836,8 +847,20 @@ impl SimRun {
     }
 }
 
-/// Runs `rig` for `duration_s`, its servos following `card`.
+/// How long the rig holds the card's first point before a run, so that the servos
+/// have taken up the rig's weight (s): a test starts from rest, not from unloaded
+/// servos catching a falling plate.
+pub const SETTLE_S: f64 = 0.5;
+
+/// Runs `rig` for `duration_s`, its servos following `card`, after settling it on the
+/// card's first point for [`SETTLE_S`].
 pub fn simulate(rig: &mut SimRig, card: &crate::card::Card, duration_s: f64) -> SimRun {
+    if let Err(error) = rig.settle(&card.setpoint(0.0), SETTLE_S) {
+        return SimRun {
+            samples: Vec::new(),
+            error: Some(error),
+        };
+    }
     let dt = rig.options.dt_s;
     let steps = (duration_s / dt).round() as usize;
     let mut samples = Vec::with_capacity(steps);

@@ -13,7 +13,7 @@ use crate::card::Card;
 use crate::imu::{self, ImuSpec, ImuState};
 use crate::kinematics::Pose;
 use crate::model::RigModel;
-use crate::physics::SimRig;
+use crate::physics::{self, SimRig};
 use crate::profile::{self, Trajectory};
 use crate::scenario::Scenario;
 use crate::setpoints::{self, Plan};
@@ -212,6 +212,8 @@ pub fn run(model: &RigModel, scenario: &Scenario, omega_rad_s: f64) -> Result<St
     let every = (1.0 / (spec.daq.sample_rate_hz * dt)).round().max(1.0) as usize;
     let wall = std::time::Instant::now();
     let mut rig = SimRig::new(model, &trajectory.samples[0].pose, options)
+        .map_err(|e| StudyError::Failed(e.to_string()))?;
+    rig.settle(&card.setpoint(0.0), physics::SETTLE_S)
         .map_err(|e| StudyError::Failed(e.to_string()))?;
     let mut state = ImuState::new(spec, scenario.seed);
     // The commanded profile's end: the card plays it out more slowly; compare over the
