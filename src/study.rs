@@ -70,7 +70,7 @@ pub struct Study {
     pub loop_closure_max_m: f64,
     /// RMS distance of the plate from the commanded pose at the same time (m).
     pub plate_tracking_rms_m: f64,
-    /// Physics steps run.
+    /// Physics steps run, the settling before the record included.
     pub physics_steps: usize,
     /// Wall time of the physics and the sensor (s).
     pub wall_s: f64,
@@ -288,7 +288,8 @@ pub fn run(model: &RigModel, scenario: &Scenario, omega_rad_s: f64) -> Result<St
         axes,
         loop_closure_max_m: gap,
         plate_tracking_rms_m: (track_sq / steps.max(1) as f64).sqrt(),
-        physics_steps: steps,
+        // The settling steps ran inside the same wall time.
+        physics_steps: steps + (physics::SETTLE_S / dt).round() as usize,
         wall_s,
     })
 }
