@@ -203,15 +203,7 @@ pub fn parse_cases(text: &str, path: &str) -> Result<Vec<Case>, CasesError> {
                 value,
             });
         }
-        let m = c.pose_change_mm_deg;
-        let pose_change = Vector6::new(
-            m[0] * 1e-3,
-            m[1] * 1e-3,
-            m[2] * 1e-3,
-            m[3].to_radians(),
-            m[4].to_radians(),
-            m[5].to_radians(),
-        );
+        let pose_change = crate::kinematics::Pose::change_from_mm_deg(c.pose_change_mm_deg);
         let mut values = Vec::new();
         for (key, texts, quantity) in [
             (

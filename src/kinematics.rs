@@ -48,6 +48,19 @@ impl Pose {
         Rotation3::from_euler_angles(self.roll_rad, self.pitch_rad, self.yaw_rad)
     }
 
+    /// A pose change written in millimetres and degrees, [ΔPx ΔPy ΔPz (mm), Δα Δβ Δγ
+    /// (deg)], in SI: metres and radians.
+    pub fn change_from_mm_deg(v: [f64; 6]) -> Vector6<f64> {
+        Vector6::new(
+            v[0] * 1e-3,
+            v[1] * 1e-3,
+            v[2] * 1e-3,
+            v[3].to_radians(),
+            v[4].to_radians(),
+            v[5].to_radians(),
+        )
+    }
+
     /// This pose displaced by `delta` = [ΔPx ΔPy ΔPz Δα Δβ Δγ] (m, rad).
     pub fn offset_by(&self, delta: &Vector6<f64>) -> Self {
         Self::from_vector(&(self.to_vector() + delta))

@@ -5,12 +5,11 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
-use nalgebra::Vector6;
 use serde_json::json;
 
 use twin::calibrate;
 use twin::card::Card;
-use twin::kinematics::{self, MAX_CONDITION_NUMBER};
+use twin::kinematics::{self, MAX_CONDITION_NUMBER, Pose};
 use twin::model::RigModel;
 use twin::physics::{self, SimRig};
 use twin::profile::{self, Trajectory};
@@ -126,25 +125,13 @@ fn parse_six(flag: &str, names: &str, text: &str) -> Result<[f64; 6]> {
     Ok(out)
 }
 
-/// mm and degrees → m and radians.
-fn si(v: [f64; 6]) -> Vector6<f64> {
-    Vector6::new(
-        v[0] * 1e-3,
-        v[1] * 1e-3,
-        v[2] * 1e-3,
-        v[3].to_radians(),
-        v[4].to_radians(),
-        v[5].to_radians(),
-    )
-}
-
 fn load_model(path: &Path) -> Result<RigModel> {
     Ok(RigModel::load(path)?)
 }
 
 fn ik(model: &RigModel, pose_text: &str, as_json: bool) -> Result<()> {
     let g = &model.geometry;
-    let change = si(parse_six(
+    let change = Pose::change_from_mm_deg(parse_six(
         "--pose",
         "PX,PY,PZ mm, ROLL,PITCH,YAW deg",
         pose_text,
@@ -203,7 +190,7 @@ fn ik(model: &RigModel, pose_text: &str, as_json: bool) -> Result<()> {
 
 fn fk(model: &RigModel, joints_text: &str, as_json: bool) -> Result<()> {
     let g = &model.geometry;
-    let change = si(parse_six(
+    let change = Pose::change_from_mm_deg(parse_six(
         "--joints",
         "DL1,DL2,DL3 mm, DTH1,DTH2,DTH3 deg",
         joints_text,

@@ -163,10 +163,10 @@ pub enum PhysicsError {
 }
 
 /// One actuated joint in the simulation.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 struct Actuator {
-    /// URDF joint name.
-    joint: String,
+    /// Index of the joint in [`RigModel::joints`].
+    joint: usize,
     /// Rapier bodies: the driven child and (for the prismatic) the reacting parent.
     child: RigidBodyHandle,
     parent: RigidBodyHandle,
@@ -174,8 +174,6 @@ struct Actuator {
     prismatic: bool,
     effort: f64,
     velocity_limit: f64,
-    /// Joint value at home (rad, or m of travel: zero).
-    home: f64,
 }
 
 /// What one step reports.
@@ -251,6 +249,8 @@ pub struct SimRig {
     open_legs: Vec<(usize, [MultibodyJointHandle; 3])>,
     /// Leg lengths at home (m).
     home_length_m: [f64; 3],
+    /// The model's joint names, for messages.
+    joint_names: Vec<String>,
     /// Simulated time (s).
     pub time_s: f64,
 }
@@ -418,7 +418,7 @@ impl SimRig {
                 };
                 let j = &model.joints[k];
                 actuators.push(Actuator {
-                    joint: j.name.clone(),
+                    joint: k,
                     child: body(j.child),
                     parent: body(j.parent),
                     multibody_joint: joint_handles[k]
@@ -426,7 +426,6 @@ impl SimRig {
                     prismatic,
                     effort: limit.effort,
                     velocity_limit: limit.velocity,
-                    home: 0.0,
                 });
             }
         }
@@ -451,6 +450,7 @@ impl SimRig {
             geometry: g.clone(),
             open_legs,
             home_length_m,
+            joint_names: model.joints.iter().map(|j| j.name.clone()).collect(),
             time_s: 0.0,
         };
         rig.assemble(model, &q, start, &joint_handles, ball_handle);
@@ -589,7 +589,7 @@ impl SimRig {
         let coords = l.joint.coords();
         let position = if a.prismatic { coords[0] } else { coords[3] };
         let velocity = mb.joint_velocity(l)[0];
-        (position - a.home, velocity)
+        (position, velocity)
     }
 
     /// One step: the servos drive toward `setpoint` (with `setpoint_velocity` as
@@ -646,7 +646,7 @@ impl SimRig {
         // Per actuator: Some(explicit effort) when the implicit law is off this step.
         let mut explicit = [None; 6];
         for c in 0..self.actuators.len() {
-            let a = self.actuators[c].clone();
+            let a = self.actuators[c];
             let (q, v) = self.encoder(&a);
             let (kp, kd) = self.gains_of(&a, &gains);
             let predicted = kp * (setpoint[c] - q - dt * v) + kd * (setpoint_velocity[c] - v);
@@ -676,7 +676,7 @@ impl SimRig {
             };
             mb.damping_mut()[dof] = d;
             if let Some(l) = mb.link_mut(link) {
-                l.joint.set_spring(axis_index, k, setpoint[c] + a.home);
+                l.joint.set_spring(axis_index, k, setpoint[c]);
             }
             let force = drive.unwrap_or(kd * setpoint_velocity[c]);
             self.apply_joint_force(&a, force);
@@ -687,7 +687,7 @@ impl SimRig {
             self.project_closures();
         }
         for c in 0..self.actuators.len() {
-            let a = self.actuators[c].clone();
+            let a = self.actuators[c];
             let (q, v) = self.encoder(&a);
             let (kp, kd) = self.gains_of(&a, &gains);
             report.position[c] = q;
@@ -709,7 +709,7 @@ impl SimRig {
                 if !value.is_finite() {
                     return Err(PhysicsError::NonFinite {
                         time_s: self.time_s,
-                        quantity: format!("{what} of `{}`", a.joint),
+                        quantity: format!("{what} of `{}`", self.joint_names[a.joint]),
                     });
                 }
             }
@@ -738,7 +738,8 @@ impl SimRig {
         let pose = self.plate_pose();
         let q = kinematics::inverse(&self.geometry, &pose);
         let mut any = None;
-        for (i, handles) in self.open_legs.clone() {
+        for k in 0..self.open_legs.len() {
+            let (i, handles) = self.open_legs[k];
             // (position, coordinate index: 3 = about x, 0 = along x).
             let targets = [
                 (q.theta_rad[i], 3),

@@ -5,7 +5,6 @@
 
 mod common;
 
-use nalgebra::Vector6;
 use twin::calibrate::{self, Quantity, joint_change};
 use twin::regress::THESIS_IK_CASES;
 
@@ -27,17 +26,7 @@ fn synthetic_cases(radial_offset_m: f64, home_height_m: f64, corrupt_d2_of_case_
         ("C", [0.0, 0.0, 0.0, 5.0, 0.0, 0.0]),
     ] {
         let m = pose_mm_deg;
-        let change = joint_change(
-            &truth,
-            &Vector6::new(
-                m[0] * 1e-3,
-                m[1] * 1e-3,
-                m[2] * 1e-3,
-                m[3].to_radians(),
-                m[4].to_radians(),
-                m[5].to_radians(),
-            ),
-        );
+        let change = joint_change(&truth, &twin::kinematics::Pose::change_from_mm_deg(m));
         let mut d: Vec<String> = (1..=3)
             .map(|leg| format!("\"{:+.2}\"", Quantity::LegLengthChange(leg).of(&change)))
             .collect();
