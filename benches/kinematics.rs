@@ -7,8 +7,8 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector6;
-use twin::kinematics;
 use twin::model::RigModel;
+use twin::model::kinematics;
 
 fn kinematics_benches(c: &mut Criterion) {
     let model = RigModel::load(concat!(env!("CARGO_MANIFEST_DIR"), "/models/sp100d.urdf"))

@@ -5,12 +5,12 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use twin::card::Card;
 use twin::model::RigModel;
 use twin::physics::{SimOptions, SimRig};
-use twin::profile;
+use twin::pipeline::card::Card;
+use twin::pipeline::profile;
+use twin::pipeline::setpoints;
 use twin::scenario::Scenario;
-use twin::setpoints;
 
 fn physics_benches(c: &mut Criterion) {
     let model = RigModel::load(concat!(env!("CARGO_MANIFEST_DIR"), "/models/sp100d.urdf"))

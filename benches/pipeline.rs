@@ -6,9 +6,9 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use twin::model::RigModel;
-use twin::profile;
+use twin::pipeline::profile;
+use twin::pipeline::setpoints;
 use twin::scenario::Scenario;
-use twin::setpoints;
 
 fn pipeline_benches(c: &mut Criterion) {
     let model = RigModel::load(concat!(env!("CARGO_MANIFEST_DIR"), "/models/sp100d.urdf"))

@@ -9,7 +9,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use twin::model::RigModel;
-use twin::report;
+use twin::output::report;
 use twin::scenario::Scenario;
 use twin::study;
 
@@ -44,7 +44,7 @@ fn scenario_benches(c: &mut Criterion) {
         &mixed6,
         10.0,
         study::Options {
-            frames_per_s: twin::recording::FRAMES_PER_S,
+            frames_per_s: twin::output::recording::FRAMES_PER_S,
             ..Default::default()
         },
     )
@@ -57,7 +57,7 @@ fn scenario_benches(c: &mut Criterion) {
                 black_box(&mixed6),
                 10.0,
                 study::Options {
-                    frames_per_s: twin::recording::FRAMES_PER_S,
+                    frames_per_s: twin::output::recording::FRAMES_PER_S,
                     ..Default::default()
                 },
             )
@@ -66,7 +66,7 @@ fn scenario_benches(c: &mut Criterion) {
     });
     group.bench_function("mixed6_recording", |b| {
         b.iter(|| {
-            twin::recording::write(&file, &model, &mixed6, black_box(&recorded), None)
+            twin::output::recording::write(&file, &model, &mixed6, black_box(&recorded), None)
                 .expect("writes")
         })
     });

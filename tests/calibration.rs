@@ -1,12 +1,12 @@
-//! `twin calibrate` (module `twin::calibrate`): the least-squares fit of R − r and h
+//! `twin calibrate` (module `twin::model::calibrate`): the least-squares fit of R − r and h
 //! to reference IK cases. It recovers a known geometry from values printed at the
 //! thesis's precision, rejects exactly the values no geometry can match, and recovers
 //! from the thesis's Fig. 2.5(b), (c) cases the geometry that models/sp100d.urdf holds.
 
 mod common;
 
-use twin::calibrate::{self, Quantity, joint_change};
-use twin::regress::THESIS_IK_CASES;
+use twin::model::calibrate::{self, Quantity, joint_change};
+use twin::study::regress::THESIS_IK_CASES;
 
 /// models/sp100d.urdf writes the geometry to the micrometre.
 const URDF_PRECISION_M: f64 = 1e-6;
@@ -26,7 +26,10 @@ fn synthetic_cases(radial_offset_m: f64, home_height_m: f64, corrupt_d2_of_case_
         ("C", [0.0, 0.0, 0.0, 5.0, 0.0, 0.0]),
     ] {
         let m = pose_mm_deg;
-        let change = joint_change(&truth, &twin::kinematics::Pose::change_from_mm_deg(m));
+        let change = joint_change(
+            &truth,
+            &twin::model::kinematics::Pose::change_from_mm_deg(m),
+        );
         let mut d: Vec<String> = (1..=3)
             .map(|leg| format!("\"{:+.2}\"", Quantity::LegLengthChange(leg).of(&change)))
             .collect();

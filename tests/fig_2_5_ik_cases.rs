@@ -10,10 +10,10 @@
 mod common;
 
 use nalgebra::Vector6;
-use twin::calibrate::joint_change;
-use twin::kinematics::JointState;
 use twin::model::RigModel;
-use twin::regress::{self, Verdict};
+use twin::model::calibrate::joint_change;
+use twin::model::kinematics::JointState;
+use twin::study::regress::{self, Verdict};
 
 /// Half a unit of the last printed digit of "20.95", "10.66", ...
 const HALF_UNIT_2DP: f64 = 0.005;

@@ -7,9 +7,9 @@
 
 mod common;
 
-use twin::kinematics;
+use twin::model::kinematics;
 use twin::physics::{SimOptions, SimRig};
-use twin::regress::{self, Verdict};
+use twin::study::regress::{self, Verdict};
 
 #[test]
 fn the_held_rig_stays_put() {

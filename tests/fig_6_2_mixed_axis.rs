@@ -11,9 +11,9 @@ mod common;
 use std::sync::OnceLock;
 
 use nalgebra::Vector3;
-use twin::kinematics::Pose;
-use twin::regress::{self, Verdict};
+use twin::model::kinematics::Pose;
 use twin::scenario::Scenario;
+use twin::study::regress::{self, Verdict};
 use twin::study::{self, AXES, Source, Study};
 
 fn scenario() -> Scenario {

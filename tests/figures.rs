@@ -9,7 +9,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use twin::plots;
+use twin::output::plots;
 use twin::scenario::Scenario;
 use twin::study;
 

@@ -10,10 +10,10 @@ use std::f64::consts::PI;
 
 use nalgebra::{Rotation3, Vector3};
 use proptest::prelude::*;
-use twin::cueing::{self, Filter, HighPass1, Params};
+use twin::flight::cueing::{self, Filter, HighPass1, Params};
 use twin::flight::{Flight, Format};
-use twin::imu::STANDARD_GRAVITY;
-use twin::setpoints;
+use twin::pipeline::setpoints;
+use twin::units::STANDARD_GRAVITY;
 
 const FS_HZ: f64 = 1000.0;
 /// The bilinear transform at 1 kHz against the analog response of a 0.5 Hz filter:
@@ -287,7 +287,7 @@ proptest! {
         let model = common::sp100d();
         let params = Params::preset("classical").unwrap();
         let cue = cueing::cue(&model, &flight, &params, 1e-3, 0.01, &Rotation3::identity()).unwrap();
-        let trajectory = twin::profile::integrate(&cue.profile, &model.geometry.home).unwrap();
+        let trajectory = twin::pipeline::profile::integrate(&cue.profile, &model.geometry.home).unwrap();
         let plan = setpoints::plan(&model, &trajectory, 0.01);
         prop_assert!(plan.violations.is_empty(), "{}", plan.violations[0]);
         prop_assert!(plan.clashes.is_empty(), "{}", plan.clashes[0]);

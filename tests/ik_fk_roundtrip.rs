@@ -5,7 +5,7 @@ mod common;
 
 use nalgebra::Vector6;
 use proptest::prelude::*;
-use twin::kinematics;
+use twin::model::kinematics;
 
 const ROUND_TRIP: f64 = 1e-9;
 

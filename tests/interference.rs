@@ -6,10 +6,10 @@
 mod common;
 
 use nalgebra::Vector6;
-use twin::interference::CollisionModel;
-use twin::profile;
+use twin::pipeline::interference::CollisionModel;
+use twin::pipeline::profile;
+use twin::pipeline::setpoints;
 use twin::scenario::Scenario;
-use twin::setpoints;
 
 #[test]
 fn the_pairs_that_may_clash() {

@@ -6,8 +6,8 @@ mod common;
 
 use nalgebra::{Matrix6, Vector3, Vector6};
 use proptest::prelude::*;
-use twin::kinematics::{self, KinematicsError, Pose};
 use twin::model::Geometry;
+use twin::model::kinematics::{self, KinematicsError, Pose};
 
 /// Central differences with this step in m and rad have truncation error ~h² and
 /// round-off ~ε/h: about 1e-9 relative.

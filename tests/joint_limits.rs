@@ -4,7 +4,7 @@
 mod common;
 
 use nalgebra::Vector6;
-use twin::kinematics::{self, KinematicsError};
+use twin::model::kinematics::{self, KinematicsError};
 
 #[test]
 fn home_is_within_limits() {

@@ -3,9 +3,9 @@
 //! between them; played at 10.12 ms instead of 10 ms, a 10 rad/s set-point sine falls
 //! behind its command by 2π(10.12/10 − 1) per played period.
 
-use twin::card::Card;
-use twin::scenario::{Controller, Interpolation};
-use twin::setpoints::SetpointTable;
+use twin::pipeline::card::Card;
+use twin::pipeline::card::{Controller, Interpolation};
+use twin::pipeline::setpoints::SetpointTable;
 
 fn table(f: impl Fn(f64) -> f64, interval_s: f64, n: usize) -> SetpointTable {
     SetpointTable {

@@ -8,8 +8,8 @@
 mod common;
 
 use nalgebra::Vector6;
-use twin::kinematics;
 use twin::model::RigModel;
+use twin::model::kinematics;
 use twin::physics::{PhysicsError, SimOptions, SimRig};
 
 /// The URDF writes its numbers to 1e-9, so closures meet to about that at assembly.
@@ -127,7 +127,11 @@ fn bad_options_and_unreachable_starts_are_refused() {
 /// through the set-point pipeline and the motion card, on the physics twin.
 #[test]
 fn mixed_six_axis_motion_keeps_the_closures_and_fk_consistent() {
-    use twin::{card::Card, physics, profile, scenario::Scenario, setpoints};
+    use twin::{
+        physics,
+        pipeline::{card::Card, profile, setpoints},
+        scenario::Scenario,
+    };
     let model = common::sp100d();
     let g = &model.geometry;
     let mut s = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
@@ -220,7 +224,11 @@ fn a_non_finite_state_stops_the_run_naming_time_and_quantity() {
 /// Deterministic: the same input gives bit-identical runs.
 #[test]
 fn the_same_input_gives_the_same_run() {
-    use twin::{card::Card, physics, profile, scenario::Scenario, setpoints};
+    use twin::{
+        physics,
+        pipeline::{card::Card, profile, setpoints},
+        scenario::Scenario,
+    };
     let model = common::sp100d();
     let g = &model.geometry;
     let s = Scenario::load(common::repo_path("scenarios/fig6_1d_roll.toml")).unwrap();

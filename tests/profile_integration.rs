@@ -5,7 +5,7 @@
 
 mod common;
 
-use twin::profile::{self, drift};
+use twin::pipeline::profile::{self, drift};
 use twin::scenario::Scenario;
 
 /// The accuracy target, relative to each motion's amplitude.

@@ -11,7 +11,7 @@ use std::path::Path;
 use rerun::external::arrow::array::Array as _;
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
-use twin::recording::{self, FRAMES_PER_S};
+use twin::output::recording::{self, FRAMES_PER_S};
 use twin::scenario::Scenario;
 use twin::study::{self, Options, Study};
 
@@ -185,7 +185,7 @@ fn a_rehearsal_recording_shows_the_flight_beside_the_rig() {
     let flight =
         twin::flight::Flight::load(common::repo_path("assets/flights/sample_openrocket.csv"))
             .unwrap();
-    let r = twin::rehearse::run(&model, flight, &base, FRAMES_PER_S).unwrap();
+    let r = twin::study::rehearse::run(&model, flight, &base, FRAMES_PER_S).unwrap();
     let reference = recording::Reference {
         label: "flight".into(),
         times_s: r.study.rows.iter().map(|row| row.time_s).collect(),

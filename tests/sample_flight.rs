@@ -35,5 +35,5 @@ fn the_sample_flight_reads_as_an_openrocket_export() {
         .iter()
         .map(|v| v.x)
         .fold(0.0, f64::max);
-    assert!(peak > 10.0 * twin::imu::STANDARD_GRAVITY, "{peak}");
+    assert!(peak > 10.0 * twin::units::STANDARD_GRAVITY, "{peak}");
 }

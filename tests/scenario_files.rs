@@ -4,7 +4,8 @@
 
 mod common;
 
-use twin::scenario::{Interpolation, Scenario};
+use twin::pipeline::card::Interpolation;
+use twin::scenario::Scenario;
 
 const MINIMAL: &str = "schema = 1\nname = \"m\"\n[profile]\nduration_s = 1.0\n";
 

@@ -4,7 +4,7 @@
 
 mod common;
 
-use twin::profile;
+use twin::pipeline::profile;
 use twin::scenario::Scenario;
 
 fn scratch(name: &str) -> std::path::PathBuf {

@@ -5,12 +5,12 @@
 
 mod common;
 
-use twin::kinematics;
-use twin::profile;
+use twin::model::kinematics;
+use twin::pipeline::profile;
+use twin::pipeline::setpoints::{self, LimitKind};
 use twin::scenario::Scenario;
-use twin::setpoints::{self, LimitKind};
 
-fn plan_of(text: &str) -> (twin::profile::Trajectory, setpoints::Plan) {
+fn plan_of(text: &str) -> (twin::pipeline::profile::Trajectory, setpoints::Plan) {
     let model = common::sp100d();
     // Named as if it sat in scenarios/, so that relative paths (the sensor preset) resolve.
     let s = Scenario::parse(text, &common::repo_path("scenarios/t.toml")).unwrap();

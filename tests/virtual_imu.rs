@@ -1,4 +1,4 @@
-//! The virtual AR10 (module `twin::imu`, DIGEST §6): a static record's Allan deviation
+//! The virtual AR10 (module `twin::sensor::imu`, DIGEST §6): a static record's Allan deviation
 //! recovers the configured white-noise density and Gauss–Markov bias; a pure rotation at
 //! constant rate read off-centre shows the centripetal term; saturation and
 //! quantisation behave at their edges; the same seed gives the same record.
@@ -6,8 +6,9 @@
 mod common;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use twin::imu::{self, ImuSpec, ImuState, STANDARD_GRAVITY};
 use twin::physics::PlateMotion;
+use twin::sensor::imu::{self, ImuSpec, ImuState};
+use twin::units::STANDARD_GRAVITY;
 
 const DT: f64 = 1e-3;
 

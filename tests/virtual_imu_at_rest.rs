@@ -5,9 +5,9 @@
 mod common;
 
 use nalgebra::Vector3;
-use twin::imu::{self, ImuState};
 use twin::physics::{SimOptions, SimRig};
 use twin::scenario::Scenario;
+use twin::sensor::imu::{self, ImuState};
 
 #[test]
 fn at_rest_the_accelerometer_reads_one_g_up() {

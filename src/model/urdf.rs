@@ -6,10 +6,10 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
-use super::{
+use super::pose::Pose;
+use super::rig::{
     BallClosure, Geometry, Joint, JointKind, JointLimit, LegJoints, Link, ModelError, RigModel,
 };
-use crate::kinematics::Pose;
 
 /// XML namespace of `twin`'s URDF extension elements.
 pub const TWIN_URDF_NS: &str = "urn:twin:urdf";
@@ -17,7 +17,19 @@ pub const TWIN_URDF_NS: &str = "urn:twin:urdf";
 /// Points closer than this coincide (m): closures, axis intersections.
 const COINCIDENT_M: f64 = 1e-6;
 
-pub(super) fn load(path: &Path) -> Result<RigModel, ModelError> {
+impl RigModel {
+    /// Reads and validates a URDF file (see [`crate::model`] for the loop-closure convention).
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<Self, ModelError> {
+        load(path.as_ref())
+    }
+
+    /// Parses and validates URDF text; `source` names it in errors.
+    pub fn from_urdf_str(text: &str, source: &str) -> Result<Self, ModelError> {
+        parse(text, source)
+    }
+}
+
+fn load(path: &Path) -> Result<RigModel, ModelError> {
     let source_name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|error| ModelError::Io {
         source_name: source_name.clone(),
@@ -465,7 +477,7 @@ fn declared_closures<'a>(src: &'a Source<'a>) -> Result<Vec<DeclaredClosure<'a>>
     Ok(out)
 }
 
-pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelError> {
+fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelError> {
     let doc = roxmltree::Document::parse(text).map_err(|e| {
         let pos = e.pos();
         ModelError::Xml {
@@ -483,14 +495,42 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
         source_name: source_name.to_string(),
         message: e.to_string(),
     })?;
+    let (links, joints) = read_tree(&src, &robot)?;
+    let home = Home::of(&links, &joints);
+    let leg_trees = leg_trees(&src, &links, &home)?;
+    let ball = tree_ball(&src, &links, &home, &leg_trees)?;
+    let (closures, plate_joints_world) = closures(&src, &links, &home, &leg_trees, &ball)?;
+    let geometry = geometry(
+        &src,
+        &robot.name,
+        &home,
+        &leg_trees,
+        &ball,
+        plate_joints_world,
+    )?;
+    let legs = leg_joints(&src, &links, &joints, &leg_trees, ball.plate_link)?;
+    Ok(RigModel {
+        name: robot.name.clone(),
+        interference_clearance_m: interference_clearance(&src)?,
+        links,
+        joints,
+        closures,
+        plate_link: ball.plate_link,
+        tree_leg: ball.tree_leg,
+        legs,
+        geometry,
+    })
+}
 
+/// The links and joints of the URDF, each name once, ordered parents before children.
+fn read_tree(src: &Source, robot: &urdf_rs::Robot) -> Result<(Vec<Link>, Vec<Joint>), ModelError> {
     let mut link_index = HashMap::new();
     let mut links = Vec::new();
     for l in &robot.links {
         if link_index.insert(l.name.as_str(), links.len()).is_some() {
             return Err(src.invalid("link", &l.name, "is declared twice"));
         }
-        links.push(link(&src, l, &robot.materials)?);
+        links.push(link(src, l, &robot.materials)?);
     }
     let mut joint_names = HashMap::new();
     let mut joints = Vec::new();
@@ -498,31 +538,64 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
         if joint_names.insert(j.name.as_str(), ()).is_some() {
             return Err(src.invalid("joint", &j.name, "is declared twice"));
         }
-        joints.push(joint(&src, j, &link_index)?);
+        joints.push(joint(src, j, &link_index)?);
     }
-    let (links, joints) = order_tree(&src, links, joints)?;
+    order_tree(src, links, joints)
+}
 
-    // Home configuration: every joint at zero.
-    let mut world_from_link = vec![Isometry3::identity(); links.len()];
-    let mut world_from_joint = vec![Isometry3::identity(); joints.len()];
-    for (k, j) in joints.iter().enumerate() {
-        world_from_joint[k] = world_from_link[j.parent] * j.parent_from_joint;
-        world_from_link[j.child] = world_from_joint[k];
+/// The tree at its home configuration, every joint at zero.
+struct Home<'a> {
+    joints: &'a [Joint],
+    world_from_link: Vec<Isometry3<f64>>,
+    world_from_joint: Vec<Isometry3<f64>>,
+}
+
+impl<'a> Home<'a> {
+    fn of(links: &[Link], joints: &'a [Joint]) -> Self {
+        let mut world_from_link = vec![Isometry3::identity(); links.len()];
+        let mut world_from_joint = vec![Isometry3::identity(); joints.len()];
+        for (k, j) in joints.iter().enumerate() {
+            world_from_joint[k] = world_from_link[j.parent] * j.parent_from_joint;
+            world_from_link[j.child] = world_from_joint[k];
+        }
+        Self {
+            joints,
+            world_from_link,
+            world_from_joint,
+        }
     }
-    let world_axis =
-        |k: usize| Unit::new_normalize(world_from_joint[k].rotation * joints[k].axis.into_inner());
-    let world_origin = |k: usize| world_from_joint[k].translation.vector;
-    let children = |link: usize| {
-        joints
+
+    /// Joint `k`'s axis in world axes.
+    fn axis(&self, k: usize) -> Unit<Vector3<f64>> {
+        Unit::new_normalize(self.world_from_joint[k].rotation * self.joints[k].axis.into_inner())
+    }
+
+    /// Joint `k`'s origin in the world (m).
+    fn origin(&self, k: usize) -> Vector3<f64> {
+        self.world_from_joint[k].translation.vector
+    }
+
+    /// The joints whose parent is `link`.
+    fn children(&self, link: usize) -> impl Iterator<Item = usize> + '_ {
+        self.joints
             .iter()
             .enumerate()
             .filter(move |(_, j)| j.parent == link)
             .map(|(k, _)| k)
-    };
-    let single_child = |link: usize, kind: JointKind, role: &str| -> Result<usize, ModelError> {
-        let found: Vec<usize> = children(link).collect();
+    }
+
+    /// The one child joint of `link`, of `kind`, or an error naming the leg's `role`.
+    fn single_child(
+        &self,
+        src: &Source,
+        links: &[Link],
+        link: usize,
+        kind: JointKind,
+        role: &str,
+    ) -> Result<usize, ModelError> {
+        let found: Vec<usize> = self.children(link).collect();
         match found.as_slice() {
-            [k] if joints[*k].kind == kind => Ok(*k),
+            [k] if self.joints[*k].kind == kind => Ok(*k),
             _ => Err(src.invalid(
                 "link",
                 &links[link].name,
@@ -532,10 +605,22 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
                 ),
             )),
         }
-    };
+    }
+}
 
-    // Legs: the base's three revolute children, ordered by name.
-    let mut actives: Vec<usize> = children(0).collect();
+/// One leg's joints in the tree, and its rod link.
+struct LegTree {
+    active: usize,
+    passive: usize,
+    prismatic: usize,
+    rod: usize,
+}
+
+/// The legs: the base's three revolute children, ordered by name, each followed by a
+/// passive revolute and a prismatic joint.
+fn leg_trees(src: &Source, links: &[Link], home: &Home) -> Result<Vec<LegTree>, ModelError> {
+    let joints = home.joints;
+    let mut actives: Vec<usize> = home.children(0).collect();
     actives.sort_by(|&a, &b| joints[a].name.cmp(&joints[b].name));
     if actives.len() != 3
         || actives
@@ -544,20 +629,18 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
     {
         return Err(src.invalid("link", &links[0].name, format!("the base must carry three revolute joints (the legs' active revolutes); found {} joints", actives.len())));
     }
-    struct LegTree {
-        active: usize,
-        passive: usize,
-        prismatic: usize,
-        rod: usize,
-    }
     let mut leg_trees = Vec::new();
     for &active in &actives {
-        let passive = single_child(
+        let passive = home.single_child(
+            src,
+            links,
             joints[active].child,
             JointKind::Revolute,
             "passive revolute",
         )?;
-        let prismatic = single_child(
+        let prismatic = home.single_child(
+            src,
+            links,
             joints[passive].child,
             JointKind::Prismatic,
             "prismatic joint",
@@ -569,10 +652,28 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
             rod: joints[prismatic].child,
         });
     }
+    Ok(leg_trees)
+}
 
-    // The tree leg: its rod carries the plate through three revolutes meeting in a point.
+/// The tree leg's spherical joint: which leg, the plate it carries, and the point where
+/// its three revolutes meet.
+struct TreeBall {
+    tree_leg: usize,
+    plate_link: usize,
+    centre_m: Vector3<f64>,
+}
+
+/// The tree leg: its rod carries the plate through three revolutes meeting in a point,
+/// with massless links between them and axes not coplanar.
+fn tree_ball(
+    src: &Source,
+    links: &[Link],
+    home: &Home,
+    leg_trees: &[LegTree],
+) -> Result<TreeBall, ModelError> {
+    let joints = home.joints;
     let tree_legs: Vec<usize> = (0..3)
-        .filter(|&i| children(leg_trees[i].rod).next().is_some())
+        .filter(|&i| home.children(leg_trees[i].rod).next().is_some())
         .collect();
     let tree_leg = match tree_legs.as_slice() {
         [i] => *i,
@@ -588,23 +689,25 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
         }
     };
     let rod = leg_trees[tree_leg].rod;
-    let ball1 = single_child(rod, JointKind::Revolute, "first spherical-joint revolute")?;
-    let ball2 = single_child(
+    let revolute = JointKind::Revolute;
+    let ball1 = home.single_child(src, links, rod, revolute, "first spherical-joint revolute")?;
+    let ball2 = home.single_child(
+        src,
+        links,
         joints[ball1].child,
-        JointKind::Revolute,
+        revolute,
         "second spherical-joint revolute",
     )?;
-    let ball3 = single_child(
+    let ball3 = home.single_child(
+        src,
+        links,
         joints[ball2].child,
-        JointKind::Revolute,
+        revolute,
         "third spherical-joint revolute",
     )?;
-    let plate_link = joints[ball3].child;
-    let tree_closure_point = world_origin(ball1);
+    let centre_m = home.origin(ball1);
     for k in [ball1, ball2, ball3] {
-        let miss = (tree_closure_point - world_origin(k))
-            .cross(&world_axis(k))
-            .norm();
+        let miss = (centre_m - home.origin(k)).cross(&home.axis(k)).norm();
         if miss > COINCIDENT_M {
             return Err(src.invalid("joint", &joints[k].name, format!(
                 "axis passes {:.3} mm from the spherical joint's centre; the three revolutes of a spherical joint must meet in one point",
@@ -621,8 +724,9 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
             ));
         }
     }
-    if world_axis(ball1)
-        .dot(&world_axis(ball2).cross(&world_axis(ball3)))
+    if home
+        .axis(ball1)
+        .dot(&home.axis(ball2).cross(&home.axis(ball3)))
         .abs()
         < 1e-3
     {
@@ -632,19 +736,33 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
             "the spherical joint's three axes are coplanar at home (gimbal lock)",
         ));
     }
+    Ok(TreeBall {
+        tree_leg,
+        plate_link: joints[ball3].child,
+        centre_m,
+    })
+}
 
-    // The declared closures of the other two legs.
-    let world_from_plate = world_from_link[plate_link];
+/// The declared closures of the two legs the tree leaves open, each met at home, and
+/// the three top joints T_i in the world (m).
+fn closures(
+    src: &Source,
+    links: &[Link],
+    home: &Home,
+    leg_trees: &[LegTree],
+    ball: &TreeBall,
+) -> Result<(Vec<BallClosure>, [Vector3<f64>; 3]), ModelError> {
+    let world_from_plate = home.world_from_link[ball.plate_link];
     let mut plate_joints_world = [Vector3::zeros(); 3];
-    plate_joints_world[tree_leg] = tree_closure_point;
+    plate_joints_world[ball.tree_leg] = ball.centre_m;
     let mut closures = Vec::new();
-    let declared = declared_closures(&src)?;
+    let declared = declared_closures(src)?;
     for (i, leg) in leg_trees.iter().enumerate() {
-        if i == tree_leg {
+        if i == ball.tree_leg {
             continue;
         }
         let rod_name = &links[leg.rod].name;
-        let plate_name = &links[plate_link].name;
+        let plate_name = &links[ball.plate_link].name;
         let matching: Vec<&DeclaredClosure> = declared
             .iter()
             .filter(|c| &c.body_a.0 == rod_name)
@@ -676,7 +794,7 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
                 ),
             ));
         }
-        let on_rod = world_from_link[leg.rod] * Point3::from(c.body_a.1);
+        let on_rod = home.world_from_link[leg.rod] * Point3::from(c.body_a.1);
         let on_plate = world_from_plate * Point3::from(c.body_b.1);
         let gap = (on_rod - on_plate).norm();
         if gap > COINCIDENT_M {
@@ -705,43 +823,72 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
             ));
         }
     }
+    Ok((closures, plate_joints_world))
+}
 
-    // Leg geometry in the thesis's terms.
+/// The leg geometry in the thesis's terms: base joints B_i where the active and passive
+/// axes meet, prismatic axes along B_i → T_i, top joints in the plate frame, and the
+/// home pose.
+fn geometry(
+    src: &Source,
+    robot_name: &str,
+    home: &Home,
+    leg_trees: &[LegTree],
+    ball: &TreeBall,
+    plate_joints_world: [Vector3<f64>; 3],
+) -> Result<Geometry, ModelError> {
+    let joints = home.joints;
     let mut base_joints = [Vector3::zeros(); 3];
     let mut active_axes = [Vector3::z_axis(); 3];
     let mut passive_axes = [Vector3::z_axis(); 3];
     for (i, leg) in leg_trees.iter().enumerate() {
-        base_joints[i] = world_origin(leg.active);
-        active_axes[i] = world_axis(leg.active);
-        passive_axes[i] = world_axis(leg.passive);
-        let miss = (world_origin(leg.passive) - base_joints[i]).norm();
+        base_joints[i] = home.origin(leg.active);
+        active_axes[i] = home.axis(leg.active);
+        passive_axes[i] = home.axis(leg.passive);
+        let miss = (home.origin(leg.passive) - base_joints[i]).norm();
         if miss > COINCIDENT_M {
             return Err(src.invalid("joint", &joints[leg.passive].name, format!(
                 "sits {:.3} mm from the active revolute's origin; the passive and active axes must meet at B_{}", miss * 1e3, i + 1
             )));
         }
         let along = Unit::new_normalize(plate_joints_world[i] - base_joints[i]);
-        let off_leg = world_axis(leg.prismatic).cross(&along).norm();
+        let off_leg = home.axis(leg.prismatic).cross(&along).norm();
         if off_leg > 1e-6 {
             return Err(src.invalid("joint", &joints[leg.prismatic].name, format!(
                 "axis is {:.4}° off the leg B_{1} → T_{1}; the prismatic joint must run along the leg", off_leg.asin().to_degrees(), i + 1
             )));
         }
     }
+    let world_from_plate = home.world_from_link[ball.plate_link];
     let plate_from_world = world_from_plate.inverse();
     let plate_joints = plate_joints_world
         .map(|t| plate_from_world * Point3::from(t))
         .map(|p| p.coords);
     let (roll, pitch, yaw) = world_from_plate.rotation.euler_angles();
-    let home = Pose {
+    let home_pose = Pose {
         position_m: world_from_plate.translation.vector,
         roll_rad: roll,
         pitch_rad: pitch,
         yaw_rad: yaw,
     };
-    let geometry = Geometry::new(base_joints, plate_joints, active_axes, passive_axes, home)
-        .map_err(|e| src.invalid("robot", &robot.name, e.to_string()))?;
+    Geometry::new(
+        base_joints,
+        plate_joints,
+        active_axes,
+        passive_axes,
+        home_pose,
+    )
+    .map_err(|e| src.invalid("robot", robot_name, e.to_string()))
+}
 
+/// Each leg's joint limits and indices; refuses a massless rod or plate.
+fn leg_joints(
+    src: &Source,
+    links: &[Link],
+    joints: &[Joint],
+    leg_trees: &[LegTree],
+    plate_link: usize,
+) -> Result<[LegJoints; 3], ModelError> {
     let limit_of = |k: usize| {
         joints[k]
             .limit
@@ -778,36 +925,27 @@ pub(super) fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelErro
             "the plate has no mass; expected a real <inertial>",
         ));
     }
+    Ok(legs)
+}
 
+/// `<twin:interference clearance_m>`: links closer than this interfere (m; 0 when absent).
+fn interference_clearance(src: &Source) -> Result<f64, ModelError> {
     let clearance = src
         .doc
         .descendants()
         .find(|n| n.has_tag_name((TWIN_URDF_NS, "interference")));
-    let interference_clearance_m = match clearance {
-        None => 0.0,
+    match clearance {
+        None => Ok(0.0),
         Some(node) => {
             let text = node.attribute("clearance_m").unwrap_or("");
             match text.parse::<f64>() {
-                Ok(v) if v.is_finite() && v >= 0.0 => v,
-                _ => {
-                    return Err(src.invalid_at(
-                        node,
-                        "twin:interference".into(),
-                        format!("clearance_m=\"{text}\" must be a finite distance ≥ 0 in metres"),
-                    ));
-                }
+                Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+                _ => Err(src.invalid_at(
+                    node,
+                    "twin:interference".into(),
+                    format!("clearance_m=\"{text}\" must be a finite distance ≥ 0 in metres"),
+                )),
             }
         }
-    };
-    Ok(RigModel {
-        name: robot.name.clone(),
-        interference_clearance_m,
-        links,
-        joints,
-        closures,
-        plate_link,
-        tree_leg,
-        legs,
-        geometry,
-    })
+    }
 }

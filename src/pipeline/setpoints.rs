@@ -11,9 +11,9 @@ use std::io::Write;
 
 use rayon::prelude::*;
 
-use crate::kinematics::{self, JointState};
+use crate::model::kinematics::{self, JointState};
 use crate::model::{JointLimit, RigModel};
-use crate::profile::Trajectory;
+use crate::pipeline::profile::Trajectory;
 
 /// Which joint of a leg.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -267,8 +267,8 @@ pub fn plan(model: &RigModel, trajectory: &Trajectory, contour_interval_s: f64) 
 /// Interference at every set-point (every `stride`-th sample), in parallel, grouped into
 /// stretches per pair of links.
 fn clashes(model: &RigModel, trajectory: &Trajectory, stride: usize) -> Vec<Clash> {
-    let collisions = crate::interference::CollisionModel::new(model);
-    let checked: Vec<(f64, Vec<crate::interference::Contact>)> = trajectory
+    let collisions = crate::pipeline::interference::CollisionModel::new(model);
+    let checked: Vec<(f64, Vec<crate::pipeline::interference::Contact>)> = trajectory
         .samples
         .par_iter()
         .step_by(stride)

@@ -30,9 +30,9 @@ use rerun::blueprint::{
 };
 use rerun::{RecordingStream, TimeColumn};
 
-use crate::kinematics::Pose;
 use crate::model::RigModel;
-use crate::profile;
+use crate::model::kinematics::Pose;
+use crate::pipeline::profile;
 use crate::scenario::Scenario;
 use crate::study::{AXES, Source, Study};
 
@@ -372,7 +372,27 @@ fn log_all(
     reference: Option<&Reference>,
 ) -> Result<(), Box<dyn std::error::Error>> {
     rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
-    // The rig: each link's simulated pose, its visuals below it.
+    log_rig(rec, model, scenario, study)?;
+    log_sensor(rec, study, reference)?;
+    log_joints(rec, model, study)?;
+    log_budget(rec, study)?;
+    let report = match reference {
+        Some(r) if !r.report_markdown.is_empty() => r.report_markdown.clone(),
+        _ => report_markdown(scenario, study),
+    };
+    rec.log_static("/report", &rerun::TextDocument::from_markdown(report))?;
+    Ok(())
+}
+
+/// The rig in 3D: each link's simulated pose with its visuals, the sensor's frame on
+/// the plate, and the commanded plate as a ghost beside the simulated one.
+fn log_rig(
+    rec: &RecordingStream,
+    model: &RigModel,
+    scenario: &Scenario,
+    study: &Study,
+) -> Result<(), Box<dyn std::error::Error>> {
+    // Each link's simulated pose, its visuals below it.
     let frame_times: Vec<f64> = study.frames.iter().map(|f| f.time_s).collect();
     for (i, link) in model.links.iter().enumerate() {
         let poses: Option<Vec<Isometry3<f64>>> = study
@@ -417,7 +437,16 @@ fn log_all(
             log_visual(rec, &format!("{ghost}/visual_{k}"), v, true)?;
         }
     }
-    // The sensor against the thesis, in the thesis's units.
+    Ok(())
+}
+
+/// The sensor's record against the thesis and the full physics (and a reference such
+/// as a flight's signal, with its events), in the thesis's units.
+fn log_sensor(
+    rec: &RecordingStream,
+    study: &Study,
+    reference: Option<&Reference>,
+) -> Result<(), Box<dyn std::error::Error>> {
     let row_times: Vec<f64> = study.rows.iter().map(|r| r.time_s).collect();
     for (c, axis) in AXES.iter().enumerate() {
         let (scale, unit) = if c < 3 {
@@ -479,7 +508,15 @@ fn log_all(
         }
         rec.reset_time();
     }
-    // Joints, efforts and the closures, every physics step.
+    Ok(())
+}
+
+/// Joints (set-point and encoder), efforts and the closures' gaps, every physics step.
+fn log_joints(
+    rec: &RecordingStream,
+    model: &RigModel,
+    study: &Study,
+) -> Result<(), Box<dyn std::error::Error>> {
     let step_times: Vec<f64> = study.trace.iter().map(|s| s.time_s).collect();
     let joints: Vec<&str> = (0..3)
         .map(|l| model.legs[l].prismatic.joint.as_str())
@@ -527,7 +564,12 @@ fn log_all(
             study.trace.iter().map(|s| 1e6 * s.report.closure_gap_m[k]),
         )?;
     }
-    // The budget: each source's contribution as a level over the run.
+    Ok(())
+}
+
+/// The budget: each source's contribution as a level over the run.
+fn log_budget(rec: &RecordingStream, study: &Study) -> Result<(), Box<dyn std::error::Error>> {
+    let row_times: Vec<f64> = study.rows.iter().map(|r| r.time_s).collect();
     if let (Some(b), Some(&end)) = (&study.budget, row_times.last()) {
         let span = [row_times[0], end];
         for (c, axis) in AXES.iter().enumerate() {
@@ -552,11 +594,6 @@ fn log_all(
             )?;
         }
     }
-    let report = match reference {
-        Some(r) if !r.report_markdown.is_empty() => r.report_markdown.clone(),
-        _ => report_markdown(scenario, study),
-    };
-    rec.log_static("/report", &rerun::TextDocument::from_markdown(report))?;
     Ok(())
 }
 

@@ -1,17 +1,17 @@
 //! Pre-flight rehearsal (`twin rehearse FLIGHT`): a rocket flight cued onto the rig
-//! ([`crate::cueing`]), played on the physics twin with the virtual IMU, and the rig's
+//! ([`crate::flight::cueing`]), played on the physics twin with the virtual IMU, and the rig's
 //! record compared with what the IMU in flight would read, axis by axis, with the
 //! limits that bound the cue, the flight's events, and a verdict in plain words.
 
 use nalgebra::{Rotation3, Vector3};
 use serde::Serialize;
 
-use crate::cueing::{self, Cue};
 use crate::flight::Flight;
-use crate::imu::STANDARD_GRAVITY;
+use crate::flight::cueing::{self, Cue};
 use crate::model::RigModel;
 use crate::scenario::Scenario;
 use crate::study::{self, AXES, Study};
+use crate::units::STANDARD_GRAVITY;
 
 /// How one sensor axis fares.
 #[derive(Clone, Debug, Serialize)]
@@ -125,9 +125,40 @@ pub fn run(
             [f.x, f.y, f.z, w.x, w.y, w.z]
         })
         .collect();
+    let axes = axis_rehearsals(&study, &flight_signal, &mount, params);
+    let bounds = bounds(&cue, params);
+    let end = start + cue.profile.duration_s / params.time_scale;
+    let events = flight
+        .events
+        .iter()
+        .filter(|(_, t)| *t >= start && *t <= end)
+        .map(|(n, t)| (n.clone(), *t, rig_time(params, start, *t)))
+        .collect();
+    let verdict = verdict(&flight, &axes, &cue, start, end);
+    Ok(Rehearsal {
+        flight,
+        cue,
+        scenario,
+        study,
+        flight_signal,
+        axes,
+        bounds,
+        events,
+        verdict,
+    })
+}
+
+/// Per sensor axis, the rig's record (less its reading at rest) against the flight's
+/// signal (less the pad's 1 g) and against the cue at the sensor.
+fn axis_rehearsals(
+    study: &Study,
+    flight_signal: &[[f64; 6]],
+    mount: &Rotation3<f64>,
+    params: &cueing::Params,
+) -> Vec<AxisRehearsal> {
     let pad = mount.transpose() * Vector3::new(0.0, 0.0, STANDARD_GRAVITY);
     let rest = study.static_reading;
-    let axes: Vec<AxisRehearsal> = (0..6)
+    (0..6)
         .map(|c| {
             let fl: Vec<f64> = flight_signal
                 .iter()
@@ -169,7 +200,12 @@ pub fn run(
                 rig_peak: peak(&rig),
             }
         })
-        .collect();
+        .collect()
+}
+
+/// The limits that bound the cue, each with the stretch of rig time it was active, in
+/// the order of the first time they did.
+fn bounds(cue: &Cue, params: &cueing::Params) -> Vec<Bound> {
     let mut bounds = Vec::new();
     let window = cue.samples.len().max(1) as f64;
     let mut note = |limit: String, flag: &dyn Fn(&cueing::CueSample) -> bool| {
@@ -221,25 +257,7 @@ pub fn run(
         });
     }
     bounds.sort_by(|a, b| a.from_s.total_cmp(&b.from_s));
-    let end = start + cue.profile.duration_s / params.time_scale;
-    let events = flight
-        .events
-        .iter()
-        .filter(|(_, t)| *t >= start && *t <= end)
-        .map(|(n, t)| (n.clone(), *t, rig_time(params, start, *t)))
-        .collect();
-    let verdict = verdict(&flight, &axes, &cue, start, end);
-    Ok(Rehearsal {
-        flight,
-        cue,
-        scenario,
-        study,
-        flight_signal,
-        axes,
-        bounds,
-        events,
-        verdict,
-    })
+    bounds
 }
 
 /// Correlation at least this: the record follows the flight's shape and sign.

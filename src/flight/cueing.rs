@@ -28,11 +28,13 @@ use biquad::{Biquad, Coefficients, DirectForm2Transposed, ToHertz, Type};
 use nalgebra::{Rotation3, Vector3};
 use serde::Deserialize;
 
-use crate::flight::Flight;
-use crate::imu::STANDARD_GRAVITY;
+use super::Flight;
+use crate::config::{self, Invalid};
 use crate::model::RigModel;
-use crate::scenario::{Channel, Profile};
-use crate::setpoints;
+use crate::pipeline::channel::Channel;
+use crate::pipeline::profile::{self, Profile};
+use crate::pipeline::setpoints;
+use crate::units::STANDARD_GRAVITY;
 
 /// The washout's parameters (SI inside; the scenario's `[cueing]` keys name their units).
 #[derive(Clone, Debug, PartialEq)]
@@ -133,32 +135,18 @@ impl Params {
 
     /// From the scenario's `[cueing]` table; errors name the key, the value and what
     /// was expected.
-    pub fn from_toml(raw: &ParamsToml) -> Result<Self, (String, String, String)> {
+    pub fn from_toml(raw: &ParamsToml) -> Result<Self, Invalid> {
         let name = raw.preset.as_deref().unwrap_or("classical");
         let mut p = Self::preset(name).ok_or_else(|| {
-            (
-                "cueing.preset".to_string(),
+            Invalid::new(
+                "preset",
                 format!("\"{name}\""),
                 format!("one of {PRESETS:?}"),
             )
         })?;
-        let bad = |key: &str, v: String, expected: &str| {
-            (format!("cueing.{key}"), v, expected.to_string())
-        };
-        let positive = |key: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(bad(key, v.to_string(), "a finite number > 0"))
-            }
-        };
-        let non_negative = |key: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(v)
-            } else {
-                Err(bad(key, v.to_string(), "a finite number ≥ 0"))
-            }
-        };
+        let bad = Invalid::new;
+        let positive = config::positive;
+        let non_negative = config::non_negative;
         let triple = |key: &str, v: [f64; 3], factor: f64| -> Result<Vector3<f64>, _> {
             if v.iter().all(|x| x.is_finite() && *x >= 0.0) {
                 Ok(Vector3::from(v) * factor)
@@ -420,6 +408,11 @@ fn washout(
         rows.push((t, attitude * accel, rates));
         samples.push(sample);
     }
+    (cued_profile(&rows, duration, dt_s), samples)
+}
+
+/// The profile of the cue's rows (time, plate acceleration, Euler rates), from rest at home.
+fn cued_profile(rows: &[Row], duration: f64, dt_s: f64) -> Profile {
     let times: Vec<f64> = rows.iter().map(|r| r.0).collect();
     let channel = |label: &str, f: &dyn Fn(&Row) -> f64| {
         Channel::table(
@@ -428,7 +421,7 @@ fn washout(
             rows.iter().map(f).collect(),
         )
     };
-    let profile = Profile {
+    Profile {
         duration_s: duration,
         sample_interval_s: dt_s,
         accel: [
@@ -444,8 +437,7 @@ fn washout(
         initial_position_m: Vector3::zeros(),
         initial_attitude_rad: Vector3::zeros(),
         initial_velocity_m_s: Vector3::zeros(),
-    };
-    (profile, samples)
+    }
 }
 
 /// One cue sample: rig time, plate acceleration (world axes), Euler rates.
@@ -473,7 +465,7 @@ pub fn cue(
             plate_from_sensor,
         );
         let trajectory =
-            crate::profile::integrate(&profile, &model.geometry.home).map_err(|e| e.to_string())?;
+            profile::integrate(&profile, &model.geometry.home).map_err(|e| e.to_string())?;
         let plan = setpoints::plan(model, &trajectory, contour_interval_s);
         let broken = plan
             .violations

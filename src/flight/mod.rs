@@ -29,12 +29,14 @@
 //! columns, unknown units, non-monotonic time and non-numbers are refused naming the
 //! file, the line and the column.
 
+pub mod cueing;
+
 use std::f64::consts::PI;
 use std::path::Path;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::imu::STANDARD_GRAVITY;
+use crate::units::STANDARD_GRAVITY;
 
 /// Where a flight came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -112,7 +112,7 @@ pub fn json(study: &Study, scenario: &Scenario) -> Value {
 
 /// `flight.csv` of a rehearsal: at each DAQ sample, the rig time, the flight time it
 /// plays, and what the IMU in flight reads, in the rig sensor's axes (1 g on the pad).
-pub fn flight_csv(r: &crate::rehearse::Rehearsal) -> String {
+pub fn flight_csv(r: &crate::study::rehearse::Rehearsal) -> String {
     let mut out = String::from("time_s,flight_time_s");
     for (axis, unit) in AXES
         .iter()
@@ -134,7 +134,7 @@ pub fn flight_csv(r: &crate::rehearse::Rehearsal) -> String {
 }
 
 /// `cue.csv` of a rehearsal: per profile sample, the tilt and which cueing limit bound.
-pub fn cue_csv(r: &crate::rehearse::Rehearsal) -> String {
+pub fn cue_csv(r: &crate::study::rehearse::Rehearsal) -> String {
     let mut out = String::from(
         "time_s,flight_time_s,tilt_roll_deg,tilt_pitch_deg,force_clipped,rate_clipped,tilt_rate_limited,tilt_limited\n",
     );
@@ -155,7 +155,7 @@ pub fn cue_csv(r: &crate::rehearse::Rehearsal) -> String {
 }
 
 /// `report.json` of a rehearsal.
-pub fn rehearsal_json(r: &crate::rehearse::Rehearsal, base: &Scenario) -> Value {
+pub fn rehearsal_json(r: &crate::study::rehearse::Rehearsal, base: &Scenario) -> Value {
     let axes: Map<String, Value> = AXES
         .iter()
         .zip(&r.axes)

@@ -12,11 +12,204 @@
 //! The six channels are evaluated in parallel (rayon), each once per sample, and
 //! channels with the same source once between them.
 
+use std::path::Path;
+
 use nalgebra::{Vector3, Vector6};
 use rayon::prelude::*;
+use serde::Deserialize;
 
-use crate::kinematics::Pose;
-use crate::scenario::{Channel, Profile};
+use super::channel::{Channel, Table, TableError};
+use crate::config::{self, Invalid};
+use crate::model::Pose;
+use crate::units::M_PER_MM;
+
+/// The command profile (DIGEST §6, stage 1).
+#[derive(Clone, Debug)]
+pub struct Profile {
+    /// Length of the profile (s).
+    pub duration_s: f64,
+    /// Integration and check step (s).
+    pub sample_interval_s: f64,
+    /// Plate-centre acceleration P̈x, P̈y, P̈z in inertial axes (m/s²).
+    pub accel: [Channel; 3],
+    /// Euler-angle rates α̇, β̇, γ̇ (rad/s).
+    pub rate: [Channel; 3],
+    /// Initial position change from home (m).
+    pub initial_position_m: Vector3<f64>,
+    /// Initial attitude change from home, α β γ (rad).
+    pub initial_attitude_rad: Vector3<f64>,
+    /// Initial velocity (m/s).
+    pub initial_velocity_m_s: Vector3<f64>,
+}
+
+/// `[profile]`: the command profile's keys (units in their names).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileToml {
+    duration_s: f64,
+    #[serde(default = "default_sample_interval_ms")]
+    sample_interval_ms: f64,
+    #[serde(default)]
+    accel_mm_s2: AxesToml,
+    #[serde(default)]
+    rate_deg_s: AnglesToml,
+    #[serde(default)]
+    initial: InitialToml,
+    table: Option<TableToml>,
+}
+
+/// `[profile.table]`: channels read from a CSV table; column names per channel.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TableToml {
+    /// The CSV file, relative to the scenario file.
+    file: String,
+    /// The column of times, in seconds.
+    time_column_s: String,
+    #[serde(default)]
+    accel_mm_s2: AxesToml,
+    #[serde(default)]
+    rate_deg_s: AnglesToml,
+}
+
+fn default_sample_interval_ms() -> f64 {
+    1.0
+}
+
+/// A channel left out is "0".
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct AxesToml {
+    x: Option<String>,
+    y: Option<String>,
+    z: Option<String>,
+}
+
+/// A channel left out is "0".
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct AnglesToml {
+    roll: Option<String>,
+    pitch: Option<String>,
+    yaw: Option<String>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct InitialToml {
+    #[serde(default)]
+    position_mm: [f64; 3],
+    #[serde(default)]
+    attitude_deg: [f64; 3],
+    #[serde(default)]
+    velocity_mm_s: [f64; 3],
+}
+
+/// Why `[profile]` was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ProfileError {
+    /// A key's value (the key relative to `[profile]`).
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
+    /// The CSV table.
+    #[error(transparent)]
+    Table(#[from] TableError),
+}
+
+impl ProfileToml {
+    /// The sample interval as written (ms), for messages.
+    pub fn sample_interval_ms(&self) -> f64 {
+        self.sample_interval_ms
+    }
+}
+
+impl Profile {
+    /// The profile `[profile]` describes; a table file is resolved in `dir` (the
+    /// scenario's folder). Refuses non-positive durations and intervals, a duration
+    /// that is not a whole number (at least [`MIN_SAMPLES`] − 1) of sample intervals,
+    /// a channel with two sources, an expression that does not parse or is in more
+    /// than `t`, and non-finite initial values.
+    pub fn from_toml(raw: &ProfileToml, dir: &Path) -> Result<Self, ProfileError> {
+        let duration_s = config::positive("duration_s", raw.duration_s)?;
+        let sample_interval_s =
+            config::positive("sample_interval_ms", raw.sample_interval_ms)? * 1e-3;
+        let samples = duration_s / sample_interval_s;
+        if (samples - samples.round()).abs() > 1e-9 * samples.max(1.0) {
+            return Err(Invalid::new(
+                "duration_s",
+                duration_s.to_string(),
+                "a whole number of sample intervals",
+            )
+            .into());
+        }
+        if (samples.round() as usize) < MIN_SAMPLES - 1 {
+            return Err(Invalid::new(
+                "duration_s",
+                duration_s.to_string(),
+                format!("at least {} sample intervals", MIN_SAMPLES - 1),
+            )
+            .into());
+        }
+        let none = (AxesToml::default(), AnglesToml::default());
+        let (ta, tr) = raw
+            .table
+            .as_ref()
+            .map_or((&none.0, &none.1), |t| (&t.accel_mm_s2, &t.rate_deg_s));
+        // The CSV table, when there is one: its times and the columns it is asked for.
+        let table = match &raw.table {
+            None => None,
+            Some(t) => {
+                let declared: Vec<&String> = [&ta.x, &ta.y, &ta.z, &tr.roll, &tr.pitch, &tr.yaw]
+                    .into_iter()
+                    .flatten()
+                    .collect();
+                Some(Table::read(
+                    dir,
+                    &t.file,
+                    &t.time_column_s,
+                    &declared,
+                    duration_s,
+                )?)
+            }
+        };
+        let channel = |key: &str, text: &Option<String>, column: &Option<String>, to_si: f64| match (
+            text, column, &table,
+        ) {
+            (Some(_), Some(c), _) => Err(Invalid::new(
+                key,
+                format!("an expression and the table column `{c}`"),
+                "one source per channel",
+            )),
+            (None, Some(column), Some(table)) => Ok(table.channel(column, to_si)),
+            _ => Channel::expression(key, text.as_deref().unwrap_or("0"), to_si),
+        };
+        let (a, r, deg) = (&raw.accel_mm_s2, &raw.rate_deg_s, 1f64.to_radians());
+        let accel = [
+            channel("accel_mm_s2.x", &a.x, &ta.x, M_PER_MM)?,
+            channel("accel_mm_s2.y", &a.y, &ta.y, M_PER_MM)?,
+            channel("accel_mm_s2.z", &a.z, &ta.z, M_PER_MM)?,
+        ];
+        let rate = [
+            channel("rate_deg_s.roll", &r.roll, &tr.roll, deg)?,
+            channel("rate_deg_s.pitch", &r.pitch, &tr.pitch, deg)?,
+            channel("rate_deg_s.yaw", &r.yaw, &tr.yaw, deg)?,
+        ];
+        let i = &raw.initial;
+        Ok(Self {
+            duration_s,
+            sample_interval_s,
+            accel,
+            rate,
+            initial_position_m: config::finite3("initial.position_mm", i.position_mm, M_PER_MM)?,
+            initial_attitude_rad: config::finite3("initial.attitude_deg", i.attitude_deg, deg)?,
+            initial_velocity_m_s: config::finite3(
+                "initial.velocity_mm_s",
+                i.velocity_mm_s,
+                M_PER_MM,
+            )?,
+        })
+    }
+}
 
 /// The commanded motion at one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -10,6 +10,12 @@
 //! physics twin with the card's real and commanded clocks, and a perfect servo that puts
 //! the plate exactly where the card's set-points say, by forward kinematics) are
 //! independent and run in parallel; the sensor variants re-read them.
+//!
+//! Beside the sensor test: [`rehearse`], a rocket flight rehearsed on the rig, and
+//! [`regress`], the thesis regressions figure by figure.
+
+pub mod regress;
+pub mod rehearse;
 
 use std::f64::consts::PI;
 
@@ -17,14 +23,14 @@ use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3, Vect
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::card::Card;
-use crate::imu::{self, ImuSample, ImuSpec, ImuState};
-use crate::kinematics::{self, Pose};
 use crate::model::RigModel;
+use crate::model::kinematics::{self, Pose};
 use crate::physics::{self, PlateMotion, SimRig, StepReport};
-use crate::profile::{self, Trajectory};
+use crate::pipeline::card::Card;
+use crate::pipeline::profile::{self, Trajectory};
+use crate::pipeline::setpoints::{self, Plan};
 use crate::scenario::Scenario;
-use crate::setpoints::{self, Plan};
+use crate::sensor::imu::{self, ImuSample, ImuSpec, ImuState};
 
 /// The six sensor axes, in record order.
 pub const AXES: [&str; 6] = ["ax", "ay", "az", "wx", "wy", "wz"];
@@ -631,9 +637,9 @@ pub fn run(
     omega_rad_s: f64,
     options: Options,
 ) -> Result<Study, StudyError> {
-    let budget = options.budget;
     let wall = std::time::Instant::now();
     let spec = scenario.sensor.as_ref().ok_or(StudyError::NoSensor)?;
+    // Stages 1–3, refused if anything would break.
     let trajectory = profile::integrate(&scenario.profile, &model.geometry.home)
         .map_err(|e| StudyError::Failed(e.to_string()))?;
     let plan: Plan = setpoints::plan(model, &trajectory, scenario.controller.contour_interval_s);
@@ -652,20 +658,95 @@ pub fn run(
     let start = trajectory.samples[0].pose;
 
     // The full run alone, or with the budget's variants (see `budget_variants`).
-    let variants = if budget {
+    let variants = if options.budget {
         budget_variants()
     } else {
         vec![Vec::new()]
     };
+    // The plate motions the variants need, in parallel.
+    let motions = plate_motions(
+        model,
+        scenario,
+        &trajectory,
+        &plan,
+        &variants,
+        steps,
+        options,
+    )?;
+    let motion = |kind: MotionKind| {
+        &motions
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .expect("every needed motion ran")
+            .1
+    };
+
+    // The sensor of each variant reading its motion. The thesis removes the static 1 g:
+    // gravity as the sensor reads it at the start pose.
+    let start_rotation = start.rotation() * spec.plate_from_sensor.rotation.to_rotation_matrix();
+    let static_g = start_rotation.transpose() * -gravity;
+    let records: Vec<Vec<ImuSample>> = variants
+        .par_iter()
+        .map(|removed| {
+            let fixed = removed
+                .contains(&Source::GravityProjection)
+                .then_some(&static_g);
+            let plate = &motion(MotionKind::without(removed)).plate;
+            let s = sensor_without(spec, removed);
+            record(&s, plate, &gravity, fixed, scenario.seed, dt, every)
+        })
+        .collect();
+
+    // The full record against the expectations, and the budget from the variants.
+    let rows = compared_rows(spec, &trajectory, &records[0], scenario, &gravity, every);
+    let minus_g = |c: usize| if c < 3 { static_g[c] } else { 0.0 };
+    let axes = axis_studies(&rows, &minus_g, omega_rad_s);
+    let budget = options
+        .budget
+        .then(|| error_budget(&rows, &variants, &records, &minus_g));
+    let full = motions
+        .into_iter()
+        .find(|(k, _)| *k == MotionKind::without(&[]))
+        .expect("the full run ran")
+        .1;
+    Ok(Study {
+        static_reading: std::array::from_fn(minus_g),
+        rows,
+        axes,
+        budget,
+        loop_closure_max_m: full.loop_closure_max_m,
+        plate_tracking_rms_m: (full.tracking_sq_m2 / steps.max(1) as f64).sqrt(),
+        physics_steps: full.physics_steps,
+        physics_wall_s: full.wall_s,
+        trace: full.trace,
+        frames: full.frames,
+        runs: variants.len(),
+        wall_s: wall.elapsed().as_secs_f64(),
+    })
+}
+
+/// Every plate motion that `variants` need, run in parallel: the physics twin or the
+/// perfect servo, each on the card it needs (the plan's set-points or one point per
+/// profile sample, played at the real or the commanded interval). Only the full run
+/// keeps frames for a recording.
+fn plate_motions(
+    model: &RigModel,
+    scenario: &Scenario,
+    trajectory: &Trajectory,
+    plan: &Plan,
+    variants: &[Vec<Source>],
+    steps: usize,
+    options: Options,
+) -> Result<Vec<(MotionKind, Motion)>, StudyError> {
+    let dt = scenario.simulation.dt_s;
+    let start = trajectory.samples[0].pose;
     let mut needed: Vec<MotionKind> = variants.iter().map(|v| MotionKind::without(v)).collect();
     needed.sort_unstable();
     needed.dedup();
-    // The card of each motion: the plan's set-points or one point per profile sample,
-    // played at the real or the commanded interval.
     let fine = needed
         .iter()
         .any(|k| k.every_sample)
-        .then(|| setpoints::plan(model, &trajectory, scenario.profile.sample_interval_s).setpoints);
+        .then(|| setpoints::plan(model, trajectory, scenario.profile.sample_interval_s).setpoints);
     let card_for = |kind: MotionKind| {
         let c = &scenario.controller;
         let table = match (&fine, kind.every_sample) {
@@ -682,7 +763,7 @@ pub fn run(
         controller.actual_interval_s = table.interval_s * stretch;
         Card::new(table, &controller)
     };
-    let motions: Vec<(MotionKind, Motion)> = needed
+    needed
         .par_iter()
         .map(|&kind| {
             let card = card_for(kind);
@@ -691,53 +772,49 @@ pub fn run(
             } else {
                 let full = kind == MotionKind::without(&[]);
                 let frames_per_s = if full { options.frames_per_s } else { 0.0 };
-                physics_motion(model, scenario, &trajectory, &card, steps, frames_per_s)
+                physics_motion(model, scenario, trajectory, &card, steps, frames_per_s)
             };
             motion.map(|m| (kind, m))
         })
-        .collect::<Result<_, _>>()?;
-    let motion = |kind: MotionKind| {
-        &motions
-            .iter()
-            .find(|(k, _)| *k == kind)
-            .expect("every needed motion ran")
-            .1
-    };
+        .collect()
+}
 
-    // The thesis removes the static 1 g: gravity as the sensor reads it at the start pose.
-    let start_rotation = start.rotation() * spec.plate_from_sensor.rotation.to_rotation_matrix();
-    let static_g = start_rotation.transpose() * -gravity;
-    let records: Vec<Vec<ImuSample>> = variants
-        .par_iter()
-        .map(|removed| {
-            let mut s = spec.clone();
-            for source in removed {
-                s = match source {
-                    Source::LeverArm => s.at_plate_origin(),
-                    Source::SensorFilter => s.without_filter(),
-                    Source::Noise => s.without_noise(),
-                    Source::ScaleAlignment => s.without_scale_alignment(),
-                    _ => s,
-                };
-            }
-            let fixed = removed
-                .contains(&Source::GravityProjection)
-                .then_some(&static_g);
-            let plate = &motion(MotionKind::without(removed)).plate;
-            record(&s, plate, &gravity, fixed, scenario.seed, dt, every)
-        })
-        .collect();
+/// The sensor with the sensor-side sources in `removed` taken out.
+fn sensor_without(spec: &ImuSpec, removed: &[Source]) -> ImuSpec {
+    let mut s = spec.clone();
+    for source in removed {
+        s = match source {
+            Source::LeverArm => s.at_plate_origin(),
+            Source::SensorFilter => s.without_filter(),
+            Source::Noise => s.without_noise(),
+            Source::ScaleAlignment => s.without_scale_alignment(),
+            _ => s,
+        };
+    }
+    s
+}
 
-    let rows: Vec<Row> = records[0]
+/// One row per DAQ sample of `record`: the reading beside the thesis's and the full
+/// physics's expectations from the command at that time.
+fn compared_rows(
+    spec: &ImuSpec,
+    trajectory: &Trajectory,
+    record: &[ImuSample],
+    scenario: &Scenario,
+    gravity: &Vector3<f64>,
+    every: usize,
+) -> Vec<Row> {
+    let dt = scenario.simulation.dt_s;
+    record
         .iter()
         .enumerate()
         .map(|(n, sample)| {
             let time_s = (n * every + 1) as f64 * dt;
             let (thesis, physics) = expected(
                 spec,
-                &trajectory,
+                trajectory,
                 time_s.min(scenario.profile.duration_s),
-                &gravity,
+                gravity,
             );
             Row {
                 time_s,
@@ -747,10 +824,14 @@ pub fn run(
                 physics,
             }
         })
-        .collect();
-    let minus_g = |c: usize| if c < 3 { static_g[c] } else { 0.0 };
+        .collect()
+}
+
+/// Per axis, the record against the thesis (less the static reading `minus_g`) and
+/// against the full physics: errors, correlation, amplitude and phase at `omega_rad_s`.
+fn axis_studies(rows: &[Row], minus_g: &dyn Fn(usize) -> f64, omega_rad_s: f64) -> Vec<AxisStudy> {
     let t: Vec<f64> = rows.iter().map(|r| r.time_s).collect();
-    let axes = (0..6)
+    (0..6)
         .map(|c| {
             let recorded: Vec<f64> = rows.iter().map(|r| r.recorded[c]).collect();
             let without_g: Vec<f64> = recorded.iter().map(|v| v - minus_g(c)).collect();
@@ -771,27 +852,7 @@ pub fn run(
                 phase_lag_deg_vs_physics: lag_p,
             }
         })
-        .collect();
-    let budget = budget.then(|| error_budget(&rows, &variants, &records, &minus_g));
-    let full = motions
-        .into_iter()
-        .find(|(k, _)| *k == MotionKind::without(&[]))
-        .expect("the full run ran")
-        .1;
-    Ok(Study {
-        static_reading: std::array::from_fn(minus_g),
-        rows,
-        axes,
-        budget,
-        loop_closure_max_m: full.loop_closure_max_m,
-        plate_tracking_rms_m: (full.tracking_sq_m2 / steps.max(1) as f64).sqrt(),
-        physics_steps: full.physics_steps,
-        physics_wall_s: full.wall_s,
-        trace: full.trace,
-        frames: full.frames,
-        runs: variants.len(),
-        wall_s: wall.elapsed().as_secs_f64(),
-    })
+        .collect()
 }
 
 /// The runs of the budget: the full run, the noiseless sensor, the noiseless sensor with

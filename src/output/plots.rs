@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use crate::model::RigModel;
-use crate::regress;
 use crate::scenario::Scenario;
+use crate::study::regress;
 use crate::study::{AXES, Study};
 
 /// One line of a figure.
@@ -79,7 +79,7 @@ const PALETTE: [RGBColor; 6] = [
 fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
-        let bytes = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+        let bytes = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
         // The embedded font is valid (a failure would show as missing text, not a crash).
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, bytes);
     });
@@ -348,12 +348,14 @@ fn encoder_figures(model: &RigModel, study: &Study) -> Vec<Figure> {
 /// The chapter-2 figures: Fig. 2.5(b), (c) (the IK cases, the thesis's values beside the
 /// twin's) and Fig. 2.5(d–i) (Case 3's six actuators over two periods).
 pub fn chapter2_figures(model: &RigModel) -> Vec<Figure> {
-    let cases =
-        crate::calibrate::parse_cases(regress::THESIS_IK_CASES, "assets/thesis/ik_cases.toml")
-            .expect("the embedded thesis cases are valid (tested)");
+    let cases = crate::model::calibrate::parse_cases(
+        regress::THESIS_IK_CASES,
+        "assets/thesis/ik_cases.toml",
+    )
+    .expect("the embedded thesis cases are valid (tested)");
     let mut out = Vec::new();
     for case in &cases {
-        let change = crate::calibrate::joint_change(&model.geometry, &case.pose_change);
+        let change = crate::model::calibrate::joint_change(&model.geometry, &case.pose_change);
         let points = |twin: bool| -> Vec<(f64, f64)> {
             case.values
                 .iter()
@@ -493,7 +495,7 @@ pub fn render_all(figures: &[Figure], dir: &Path) -> Result<Vec<PathBuf>, PlotEr
 /// commanded to produce at the sensor (full physics of the cue), and the rig's record,
 /// each less the rig's reading at rest (the pad's 1 g), in the thesis's units; events
 /// marked in the title.
-pub fn rehearsal_figures(r: &crate::rehearse::Rehearsal) -> Vec<Figure> {
+pub fn rehearsal_figures(r: &crate::study::rehearse::Rehearsal) -> Vec<Figure> {
     let s = &r.study;
     let events: Vec<String> = r
         .events

@@ -35,10 +35,68 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::Deserialize;
 
+use crate::config::{self, Invalid};
 use crate::physics::PlateMotion;
+use crate::units::{M_PER_MM, STANDARD_GRAVITY};
 
-/// Standard gravity, for units in g (m/s²).
-pub const STANDARD_GRAVITY: f64 = 9.80665;
+/// `[sensor]`: the preset, where the sensor sits on the plate, and preset values
+/// replaced for this scenario (under the preset's own keys).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorToml {
+    /// The sensor preset, relative to the scenario file.
+    preset: String,
+    #[serde(default)]
+    position_mm: [f64; 3],
+    #[serde(default)]
+    rotation_deg: [f64; 3],
+    supply_v: Option<toml::Value>,
+    accelerometer: Option<toml::Table>,
+    gyroscope: Option<toml::Table>,
+    daq: Option<toml::Table>,
+}
+
+/// Why `[sensor]` was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum SensorError {
+    /// A key's value (the key relative to `[sensor]`).
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
+    /// The preset, or an override of it.
+    #[error(transparent)]
+    Preset(#[from] ImuError),
+}
+
+impl SensorToml {
+    /// The sensor `[sensor]` describes, its preset resolved in `dir` (the scenario's
+    /// folder) and mounted at `position_mm`, turned by `rotation_deg` (roll, pitch, yaw).
+    pub fn spec(&self, dir: &Path) -> Result<ImuSpec, SensorError> {
+        let position = config::finite3("position_mm", self.position_mm, M_PER_MM)?;
+        let rpy = config::finite3("rotation_deg", self.rotation_deg, 1f64.to_radians())?;
+        let mount = Isometry3::from_parts(
+            position.into(),
+            nalgebra::UnitQuaternion::from_euler_angles(rpy.x, rpy.y, rpy.z),
+        );
+        let mut overrides = toml::Table::new();
+        if let Some(v) = &self.supply_v {
+            overrides.insert("supply_v".into(), v.clone());
+        }
+        for (name, table) in [
+            ("accelerometer", &self.accelerometer),
+            ("gyroscope", &self.gyroscope),
+            ("daq", &self.daq),
+        ] {
+            if let Some(t) = table {
+                overrides.insert(name.into(), toml::Value::Table(t.clone()));
+            }
+        }
+        Ok(ImuSpec::load_with_overrides(
+            dir.join(&self.preset),
+            &overrides,
+            mount,
+        )?)
+    }
+}
 
 /// One sensor triad (accelerometer or gyroscope), SI units.
 #[derive(Clone, Debug, PartialEq)]
@@ -252,104 +310,9 @@ impl ImuSpec {
         path: &str,
         plate_from_sensor: Isometry3<f64>,
     ) -> Result<Self, ImuError> {
-        let check = |key: &str, v: f64, ok: bool, expected: &'static str| {
-            if v.is_finite() && ok {
-                Ok(v)
-            } else {
-                Err(ImuError::Invalid {
-                    path: path.to_string(),
-                    key: key.to_string(),
-                    value: v.to_string(),
-                    expected,
-                })
-            }
-        };
-        let positive = |key: &str, v: f64| check(key, v, v > 0.0, "a finite number > 0");
-        let non_negative = |key: &str, v: f64| check(key, v, v >= 0.0, "a finite number ≥ 0");
-        let finite3 = |key: &str, v: [f64; 3]| -> Result<Vector3<f64>, ImuError> {
-            for x in v {
-                check(key, x, true, "finite numbers")?;
-            }
-            Ok(Vector3::from(v))
-        };
-        let matrix = |key: &str, m: [[f64; 3]; 3]| -> Result<Matrix3<f64>, ImuError> {
-            let mut out = Matrix3::zeros();
-            for (r, row) in m.iter().enumerate() {
-                for (c, &x) in row.iter().enumerate() {
-                    check(
-                        key,
-                        x,
-                        r != c || x == 0.0,
-                        "finite numbers with a zero diagonal",
-                    )?;
-                    out[(r, c)] = x;
-                }
-            }
-            Ok(out)
-        };
-        let a = &raw.accelerometer;
-        let g = STANDARD_GRAVITY;
-        let accel = TriadSpec {
-            range: positive("accelerometer.range_g", a.range_g)? * g,
-            bandwidth_hz: positive("accelerometer.bandwidth_hz", a.bandwidth_hz)?,
-            scale_factor_error: finite3("accelerometer.scale_factor_error", a.scale_factor_error)?,
-            bias: finite3("accelerometer.bias_mg", a.bias_mg)? * 1e-3 * g,
-            cross_axis: matrix("accelerometer.cross_axis", a.cross_axis)?,
-            noise_density: non_negative(
-                "accelerometer.noise_density_ug_rthz",
-                a.noise_density_ug_rthz,
-            )? * 1e-6
-                * g,
-            bias_instability: non_negative(
-                "accelerometer.bias_instability_mg",
-                a.bias_instability_mg,
-            )? * 1e-3
-                * g,
-            bias_correlation_time_s: positive(
-                "accelerometer.bias_correlation_time_s",
-                a.bias_correlation_time_s,
-            )?,
-            zero_v: check(
-                "accelerometer.zero_v",
-                a.zero_v,
-                (0.0..=raw.supply_v).contains(&a.zero_v),
-                "a voltage within the supply",
-            )?,
-            sensitivity_v: positive("accelerometer.sensitivity_v_per_g", a.sensitivity_v_per_g)?
-                / g,
-        };
-        let w = &raw.gyroscope;
-        let deg = 1f64.to_radians();
-        let gyro = TriadSpec {
-            range: positive("gyroscope.range_deg_s", w.range_deg_s)? * deg,
-            bandwidth_hz: positive("gyroscope.bandwidth_hz", w.bandwidth_hz)?,
-            scale_factor_error: finite3("gyroscope.scale_factor_error", w.scale_factor_error)?,
-            bias: finite3("gyroscope.bias_deg_s", w.bias_deg_s)? * deg,
-            cross_axis: matrix("gyroscope.cross_axis", w.cross_axis)?,
-            noise_density: non_negative(
-                "gyroscope.noise_density_deg_s_rthz",
-                w.noise_density_deg_s_rthz,
-            )? * deg,
-            bias_instability: non_negative(
-                "gyroscope.bias_instability_deg_s",
-                w.bias_instability_deg_s,
-            )? * deg,
-            bias_correlation_time_s: positive(
-                "gyroscope.bias_correlation_time_s",
-                w.bias_correlation_time_s,
-            )?,
-            zero_v: check(
-                "gyroscope.zero_v",
-                w.zero_v,
-                (0.0..=raw.supply_v).contains(&w.zero_v),
-                "a voltage within the supply",
-            )?,
-            sensitivity_v: positive(
-                "gyroscope.sensitivity_mv_per_deg_s",
-                w.sensitivity_mv_per_deg_s,
-            )? * 1e-3
-                / deg,
-        };
+        let c = Checker { path };
+        let accel = accelerometer(&raw.accelerometer, raw.supply_v, &c)?;
+        let gyro = gyroscope(&raw.gyroscope, raw.supply_v, &c)?;
         let d = &raw.daq;
         let bits = d.bits;
         if !(2..=24).contains(&bits) {
@@ -362,15 +325,15 @@ impl ImuSpec {
         }
         let daq = DaqSpec {
             bits,
-            range_v: positive("daq.range_v", d.range_v)?,
-            sample_rate_hz: positive("daq.sample_rate_hz", d.sample_rate_hz)?,
+            range_v: c.positive("daq.range_v", d.range_v)?,
+            sample_rate_hz: c.positive("daq.sample_rate_hz", d.sample_rate_hz)?,
             quantise: true,
         };
         Ok(Self {
             accel,
             gyro,
             daq,
-            supply_v: positive("supply_v", raw.supply_v)?,
+            supply_v: c.positive("supply_v", raw.supply_v)?,
             plate_from_sensor,
         })
     }
@@ -436,6 +399,123 @@ impl ImuSpec {
     pub fn position(&self, plate: &PlateMotion) -> Vector3<f64> {
         (plate.world_from_plate * Point3::from(self.plate_from_sensor.translation.vector)).coords
     }
+}
+
+/// The checks of a preset's values; errors name the preset's `path` and the key.
+struct Checker<'a> {
+    path: &'a str,
+}
+
+impl Checker<'_> {
+    fn check(&self, key: &str, v: f64, ok: bool, expected: &'static str) -> Result<f64, ImuError> {
+        if v.is_finite() && ok {
+            Ok(v)
+        } else {
+            Err(ImuError::Invalid {
+                path: self.path.to_string(),
+                key: key.to_string(),
+                value: v.to_string(),
+                expected,
+            })
+        }
+    }
+
+    fn positive(&self, key: &str, v: f64) -> Result<f64, ImuError> {
+        self.check(key, v, v > 0.0, "a finite number > 0")
+    }
+
+    fn non_negative(&self, key: &str, v: f64) -> Result<f64, ImuError> {
+        self.check(key, v, v >= 0.0, "a finite number ≥ 0")
+    }
+
+    fn finite3(&self, key: &str, v: [f64; 3]) -> Result<Vector3<f64>, ImuError> {
+        for x in v {
+            self.check(key, x, true, "finite numbers")?;
+        }
+        Ok(Vector3::from(v))
+    }
+
+    fn matrix(&self, key: &str, m: [[f64; 3]; 3]) -> Result<Matrix3<f64>, ImuError> {
+        let mut out = Matrix3::zeros();
+        for (r, row) in m.iter().enumerate() {
+            for (c, &x) in row.iter().enumerate() {
+                self.check(
+                    key,
+                    x,
+                    r != c || x == 0.0,
+                    "finite numbers with a zero diagonal",
+                )?;
+                out[(r, c)] = x;
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// The accelerometer's triad from the preset's `[accelerometer]`, in SI (g → m/s²).
+fn accelerometer(a: &AccelToml, supply_v: f64, c: &Checker) -> Result<TriadSpec, ImuError> {
+    let g = STANDARD_GRAVITY;
+    Ok(TriadSpec {
+        range: c.positive("accelerometer.range_g", a.range_g)? * g,
+        bandwidth_hz: c.positive("accelerometer.bandwidth_hz", a.bandwidth_hz)?,
+        scale_factor_error: c.finite3("accelerometer.scale_factor_error", a.scale_factor_error)?,
+        bias: c.finite3("accelerometer.bias_mg", a.bias_mg)? * 1e-3 * g,
+        cross_axis: c.matrix("accelerometer.cross_axis", a.cross_axis)?,
+        noise_density: c.non_negative(
+            "accelerometer.noise_density_ug_rthz",
+            a.noise_density_ug_rthz,
+        )? * 1e-6
+            * g,
+        bias_instability: c
+            .non_negative("accelerometer.bias_instability_mg", a.bias_instability_mg)?
+            * 1e-3
+            * g,
+        bias_correlation_time_s: c.positive(
+            "accelerometer.bias_correlation_time_s",
+            a.bias_correlation_time_s,
+        )?,
+        zero_v: c.check(
+            "accelerometer.zero_v",
+            a.zero_v,
+            (0.0..=supply_v).contains(&a.zero_v),
+            "a voltage within the supply",
+        )?,
+        sensitivity_v: c.positive("accelerometer.sensitivity_v_per_g", a.sensitivity_v_per_g)? / g,
+    })
+}
+
+/// The gyroscope's triad from the preset's `[gyroscope]`, in SI (° → rad).
+fn gyroscope(w: &GyroToml, supply_v: f64, c: &Checker) -> Result<TriadSpec, ImuError> {
+    let deg = 1f64.to_radians();
+    Ok(TriadSpec {
+        range: c.positive("gyroscope.range_deg_s", w.range_deg_s)? * deg,
+        bandwidth_hz: c.positive("gyroscope.bandwidth_hz", w.bandwidth_hz)?,
+        scale_factor_error: c.finite3("gyroscope.scale_factor_error", w.scale_factor_error)?,
+        bias: c.finite3("gyroscope.bias_deg_s", w.bias_deg_s)? * deg,
+        cross_axis: c.matrix("gyroscope.cross_axis", w.cross_axis)?,
+        noise_density: c.non_negative(
+            "gyroscope.noise_density_deg_s_rthz",
+            w.noise_density_deg_s_rthz,
+        )? * deg,
+        bias_instability: c
+            .non_negative("gyroscope.bias_instability_deg_s", w.bias_instability_deg_s)?
+            * deg,
+        bias_correlation_time_s: c.positive(
+            "gyroscope.bias_correlation_time_s",
+            w.bias_correlation_time_s,
+        )?,
+        zero_v: c.check(
+            "gyroscope.zero_v",
+            w.zero_v,
+            (0.0..=supply_v).contains(&w.zero_v),
+            "a voltage within the supply",
+        )?,
+        sensitivity_v: c.positive(
+            "gyroscope.sensitivity_mv_per_deg_s",
+            w.sensitivity_mv_per_deg_s,
+        )? * 1e-3
+            / deg,
+    })
 }
 
 /// Replaces `preset`'s values by those of `overrides`, table by table; every key must

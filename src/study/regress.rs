@@ -4,7 +4,7 @@
 //! A row passes when the twin matches the published value within the thesis's own
 //! rounding (half a unit of the last printed digit). A published value that no
 //! geometry reconciles with the others is a *documented deviation* only when both
-//! hold: the calibration ([`crate::calibrate`]) rejects it as inconsistent, and
+//! hold: the calibration ([`crate::model::calibrate`]) rejects it as inconsistent, and
 //! [`DOCUMENTED_DEVIATIONS`] gives the physical reason. Anything else fails.
 
 use std::f64::consts::PI;
@@ -12,12 +12,12 @@ use std::f64::consts::PI;
 use nalgebra::{Vector3, Vector6};
 use serde::Serialize;
 
-use crate::calibrate::{self, Calibration, CalibrationError};
-use crate::kinematics;
 use crate::model::RigModel;
+use crate::model::calibrate::{self, Calibration, CalibrationError};
+use crate::model::kinematics;
 
 /// The thesis's Fig. 2.5(b), 2.5(c) IK cases as published (`assets/thesis/ik_cases.toml`).
-pub const THESIS_IK_CASES: &str = include_str!("../assets/thesis/ik_cases.toml");
+pub const THESIS_IK_CASES: &str = include_str!("../../assets/thesis/ik_cases.toml");
 
 /// Published values that contradict the others, with the reason: (case, quantity, reason).
 pub const DOCUMENTED_DEVIATIONS: &[(&str, &str, &str)] = &[
@@ -447,7 +447,8 @@ pub fn single_axis(
     model: &RigModel,
     scenario: &crate::scenario::Scenario,
 ) -> Result<SingleAxisResult, String> {
-    use crate::{card::Card, physics, profile, setpoints};
+    use crate::physics;
+    use crate::pipeline::{card::Card, profile, setpoints};
     const OMEGA: f64 = 10.0;
     let trajectory =
         profile::integrate(&scenario.profile, &model.geometry.home).map_err(|e| e.to_string())?;

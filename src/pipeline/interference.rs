@@ -11,9 +11,9 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::parry::query;
 use rapier3d_f64::parry::shape::SharedShape;
 
-use crate::kinematics::{self, Pose};
 use crate::model::RigModel;
-use crate::physics::pose_to_glam;
+use crate::model::kinematics::{self, Pose};
+use crate::units::pose_to_glam;
 
 /// One collision shape of one link.
 struct Part {

@@ -19,8 +19,8 @@ use std::path::Path;
 use nalgebra::{DMatrix, DVector, Vector6};
 use serde::Deserialize;
 
-use crate::kinematics::{self, JointState};
-use crate::model::{Geometry, GeometryError};
+use super::kinematics::{self, JointState};
+use super::rig::{Geometry, GeometryError};
 
 /// A value as published: its number and its precision.
 #[derive(Clone, Debug, PartialEq)]
@@ -203,7 +203,7 @@ pub fn parse_cases(text: &str, path: &str) -> Result<Vec<Case>, CasesError> {
                 value,
             });
         }
-        let pose_change = crate::kinematics::Pose::change_from_mm_deg(c.pose_change_mm_deg);
+        let pose_change = crate::model::kinematics::Pose::change_from_mm_deg(c.pose_change_mm_deg);
         let mut values = Vec::new();
         for (key, texts, quantity) in [
             (

@@ -1,0 +1,83 @@
+//! The `twin` commands, one file per group; `main.rs` parses the command line and
+//! dispatches here. What several commands share is below: the six-number flags, the
+//! model, the pipeline's stages 1–3 with the refusal of an unsafe plan, and atomic
+//! writes.
+
+pub mod kinematics;
+pub mod pipeline;
+pub mod regress;
+pub mod rehearse;
+pub mod scenario;
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+
+use twin::model::RigModel;
+use twin::pipeline::profile::{self, Trajectory};
+use twin::pipeline::setpoints::{self, Plan};
+use twin::scenario::Scenario;
+
+/// Parses "a,b,c,d,e,f" into six finite numbers; `flag` and `names` word the errors.
+pub fn parse_six(flag: &str, names: &str, text: &str) -> Result<[f64; 6]> {
+    let items: Vec<&str> = text.split(',').map(str::trim).collect();
+    if items.len() != 6 {
+        bail!(
+            "{flag} \"{text}\": expected 6 comma-separated numbers ({names}), got {}",
+            items.len()
+        );
+    }
+    let mut out = [0.0; 6];
+    for (k, item) in items.iter().enumerate() {
+        out[k] = match item.parse::<f64>() {
+            Ok(v) if v.is_finite() => v,
+            _ => bail!(
+                "{flag} \"{text}\": item {} \"{item}\" is not a finite number",
+                k + 1
+            ),
+        };
+    }
+    Ok(out)
+}
+
+pub fn load_model(path: &Path) -> Result<RigModel> {
+    Ok(RigModel::load(path)?)
+}
+
+/// Stages 1–3 of the pipeline for a scenario file.
+pub fn plan_scenario(model: &RigModel, path: &Path) -> Result<(Scenario, Trajectory, Plan)> {
+    let scenario = Scenario::load(path)?;
+    let trajectory = profile::integrate(&scenario.profile, &model.geometry.home)
+        .with_context(|| path.display().to_string())?;
+    let plan = setpoints::plan(model, &trajectory, scenario.controller.contour_interval_s);
+    Ok((scenario, trajectory, plan))
+}
+
+/// Refuses a plan that breaks a limit or makes parts clash: it must never reach the
+/// actuators, simulated or real.
+pub fn refuse_unsafe(path: &Path, what: &str, plan: &Plan) -> Result<()> {
+    if let Some(first) = plan.violations.first() {
+        bail!(
+            "{}: refused to {what}: {} limit violation(s), the first: {first} (see `twin check`)",
+            path.display(),
+            plan.violations.len()
+        );
+    }
+    if let Some(first) = plan.clashes.first() {
+        bail!(
+            "{}: refused to {what}: {} interference(s), the first: {first} (see `twin check`)",
+            path.display(),
+            plan.clashes.len()
+        );
+    }
+    Ok(())
+}
+
+/// Writes `text` to `path` through a `.partial` file, so a failure leaves nothing half-written.
+pub fn write_atomically(path: &Path, text: &str) -> Result<()> {
+    let partial = path.with_extension("partial");
+    std::fs::write(&partial, text)
+        .with_context(|| format!("cannot write {}", partial.display()))?;
+    std::fs::rename(&partial, path)
+        .with_context(|| format!("cannot move {} to {}", partial.display(), path.display()))
+}

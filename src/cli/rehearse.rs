@@ -1,0 +1,98 @@
+//! `twin rehearse`: a rocket flight cued onto the rig and played on the physics twin.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+
+use super::write_atomically;
+use twin::model::RigModel;
+use twin::output::report;
+use twin::scenario::Scenario;
+use twin::study;
+
+pub fn rehearse_cmd(
+    model: &RigModel,
+    flight_path: &Path,
+    dir: &Path,
+    base_path: &Path,
+    plots: bool,
+    rrd: Option<PathBuf>,
+) -> Result<bool> {
+    use twin::study::rehearse;
+    let flight = twin::flight::Flight::load(flight_path)?;
+    let base = Scenario::load(base_path)?;
+    let frames = if rrd.is_some() {
+        twin::output::recording::FRAMES_PER_S
+    } else {
+        0.0
+    };
+    let r = rehearse::run(model, flight, &base, frames)
+        .map_err(anyhow::Error::msg)
+        .with_context(|| format!("rehearsing {}", flight_path.display()))?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    write_atomically(&dir.join("imu.csv"), &report::imu_csv(&r.study))?;
+    write_atomically(&dir.join("expected.csv"), &report::expected_csv(&r.study))?;
+    write_atomically(&dir.join("flight.csv"), &report::flight_csv(&r))?;
+    write_atomically(&dir.join("cue.csv"), &report::cue_csv(&r))?;
+    let json = report::rehearsal_json(&r, &base);
+    write_atomically(
+        &dir.join("report.json"),
+        &serde_json::to_string_pretty(&json)?,
+    )?;
+    if plots {
+        let figures = twin::output::plots::rehearsal_figures(&r);
+        let written = twin::output::plots::render_all(&figures, dir)?;
+        println!("{} figures in {}", written.len(), dir.display());
+    }
+    if let Some(file) = &rrd {
+        let reference = twin::output::recording::Reference {
+            label: "flight".into(),
+            times_s: r.study.rows.iter().map(|row| row.time_s).collect(),
+            values: r.flight_signal.clone(),
+            events: r
+                .events
+                .iter()
+                .map(|(name, _, rig_s)| (name.clone(), *rig_s))
+                .collect(),
+            report_markdown: r.markdown(),
+        };
+        twin::output::recording::write(file, model, &r.scenario, &r.study, Some(&reference))?;
+        println!("recording {}", file.display());
+    }
+    println!(
+        "rehearsal of {} ({:?}, {} events) in {}: window {:.2} s of rig time, cue scaled by {:.3}",
+        r.flight.source,
+        r.flight.format,
+        r.flight.events.len(),
+        dir.display(),
+        r.cue.profile.duration_s,
+        r.cue.scale
+    );
+    println!(
+        "{:<5} {:>12} {:>10} {:>10} {:>12} {:>12} {:>12}",
+        "axis", "correlation", "rms ratio", "follows", "flight peak", "rig peak", "vs the cue"
+    );
+    let or_dash = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.3}"));
+    for (name, a) in study::AXES.iter().zip(&r.axes) {
+        println!(
+            "{name:<5} {:>12} {:>10} {:>9.0}% {:>12.3} {:>12.3} {:>12}",
+            or_dash(a.correlation),
+            or_dash(a.rms_ratio),
+            100.0 * a.follow_fraction,
+            a.flight_peak,
+            a.rig_peak,
+            or_dash(a.correlation_vs_cue)
+        );
+    }
+    for b in &r.bounds {
+        println!(
+            "bound: {} from {:.2} s to {:.2} s ({:.0} % of the window)",
+            b.limit,
+            b.from_s,
+            b.to_s,
+            100.0 * b.fraction
+        );
+    }
+    println!("\n{}", r.verdict);
+    Ok(true)
+}

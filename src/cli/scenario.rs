@@ -1,0 +1,148 @@
+//! `twin scenario`: the sensor test rehearsed, its files, figures, recording and the
+//! printed comparison and error budget.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+
+use super::write_atomically;
+use twin::model::RigModel;
+use twin::output::report;
+use twin::scenario::Scenario;
+use twin::study;
+
+pub fn scenario_cmd(
+    model: &RigModel,
+    path: &Path,
+    out: Option<PathBuf>,
+    plots: bool,
+    rrd: Option<PathBuf>,
+    spawn: bool,
+) -> Result<bool> {
+    let scenario = Scenario::load(path)?;
+    let dir = out.unwrap_or_else(|| scenario.output_dir.clone());
+    let rrd = rrd.or_else(|| spawn.then(|| dir.join("recording.rrd")));
+    let options = study::Options {
+        frames_per_s: if rrd.is_some() {
+            twin::output::recording::FRAMES_PER_S
+        } else {
+            0.0
+        },
+        ..Default::default()
+    };
+    let study =
+        study::run(model, &scenario, 10.0, options).with_context(|| path.display().to_string())?;
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    write_atomically(&dir.join("imu.csv"), &report::imu_csv(&study))?;
+    write_atomically(&dir.join("expected.csv"), &report::expected_csv(&study))?;
+    let json = report::json(&study, &scenario);
+    write_atomically(
+        &dir.join("report.json"),
+        &serde_json::to_string_pretty(&json)?,
+    )?;
+    if plots {
+        let figures = twin::output::plots::study_figures(model, &scenario, &study);
+        let written = twin::output::plots::render_all(&figures, &dir)?;
+        println!("{} figures in {}", written.len(), dir.display());
+    }
+    if let Some(file) = &rrd {
+        let started = std::time::Instant::now();
+        twin::output::recording::write(file, model, &scenario, &study, None)?;
+        println!(
+            "recording {} ({:.1} MB, {:.2} s)",
+            file.display(),
+            std::fs::metadata(file).map_or(0.0, |m| m.len() as f64 / 1e6),
+            started.elapsed().as_secs_f64()
+        );
+    }
+    println!(
+        "scenario `{}` (seed {}): {} DAQ samples in {}",
+        scenario.name,
+        scenario.seed,
+        study.rows.len(),
+        dir.display()
+    );
+    println!(
+        "{:<5} {:>14} {:>14} {:>12} {:>10} {:>12}  dominant source",
+        "axis", "rms vs thesis", "rms vs physics", "correlation", "amplitude", "lag (deg)"
+    );
+    for (c, (name, a)) in study::AXES.iter().zip(&study.axes).enumerate() {
+        println!(
+            "{name:<5} {:>14.4e} {:>14.4e} {:>12.4} {:>10.4} {:>12.3}  {}",
+            a.rms_error_vs_thesis,
+            a.rms_error_vs_physics,
+            a.correlation_vs_thesis,
+            a.amplitude_ratio,
+            a.phase_lag_deg,
+            study.budget.as_ref().map_or("", |b| b.dominant(c).key()),
+        );
+    }
+    if let Some(budget) = &study.budget {
+        print_budget(budget);
+    }
+    println!(
+        "\nloop-closure gap {:.2e} m, plate tracking {:.3} mm RMS; {} runs in {:.2} s wall ({} physics steps of the full run in {:.2} s)",
+        study.loop_closure_max_m,
+        study.plate_tracking_rms_m * 1e3,
+        study.runs,
+        study.wall_s,
+        study.physics_steps,
+        study.physics_wall_s,
+    );
+    if spawn && let Some(file) = &rrd {
+        open_viewer(file)?;
+    }
+    Ok(true)
+}
+
+/// Opens `file` in the rerun viewer, detached; says how to install it when it is missing.
+pub fn open_viewer(file: &Path) -> Result<()> {
+    match std::process::Command::new("rerun")
+        .arg(file)
+        .env("RERUN_ANALYTICS", "0")
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+    {
+        Ok(_) => {
+            println!("opened {} in the rerun viewer", file.display());
+            Ok(())
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => bail!(
+            "--spawn: no rerun viewer on PATH; install it with `pip install rerun-sdk==0.36.3`, then open the recording with `rerun {}` (it is written)",
+            file.display()
+        ),
+        Err(e) => bail!(
+            "--spawn: cannot start the rerun viewer: {e} (the recording {} is written)",
+            file.display()
+        ),
+    }
+}
+
+fn print_budget(budget: &study::Budget) {
+    println!("\nerror budget (RMS change of the record with the source removed; m/s², rad/s):");
+    print!("{:<20}", "source");
+    for name in study::AXES {
+        print!(" {name:>11}");
+    }
+    println!();
+    let line = |label: &str, values: &[f64; 6]| {
+        print!("{label:<20}");
+        for v in values {
+            print!(" {v:>11.4e}");
+        }
+        println!();
+    };
+    for (source, c) in study::Source::ALL.iter().zip(&budget.contributions) {
+        line(source.key(), c);
+    }
+    line("total error", &budget.total);
+    line("sum of sources", &budget.explained);
+    line("remainder", &budget.remainder);
+    line("all removed", &budget.all_removed);
+    println!();
+    for c in 0..6 {
+        println!("{}", budget.conclusion(c));
+    }
+}

@@ -1,0 +1,90 @@
+//! What every stage's configuration parser shares: the error of a key whose value is
+//! refused, the checks that make one, and the "did you mean" for a misspelt key.
+//!
+//! Each stage owns the TOML table it is configured by (`XxxToml`, deserialised with
+//! serde, unknown keys refused) and turns it into its SI configuration, naming keys
+//! relative to its own table; the scenario ([`crate::scenario`]) composes the tables,
+//! prefixes the keys with the table's name ([`Invalid::under`]) and adds the file.
+
+use nalgebra::Vector3;
+
+/// A key whose value is refused: the key (dotted, relative to the table that was
+/// parsed), the value as found and what is accepted.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{key} = {value}: expected {expected}")]
+pub struct Invalid {
+    /// Dotted key.
+    pub key: String,
+    /// The value found.
+    pub value: String,
+    /// What is accepted.
+    pub expected: String,
+}
+
+impl Invalid {
+    /// A refused `key` = `value`, with what is `expected`.
+    pub fn new(key: &str, value: impl Into<String>, expected: impl Into<String>) -> Self {
+        Self {
+            key: key.to_string(),
+            value: value.into(),
+            expected: expected.into(),
+        }
+    }
+
+    /// The same error with its key inside `table` (`duration_s` → `profile.duration_s`).
+    pub fn under(self, table: &str) -> Self {
+        Self {
+            key: format!("{table}.{}", self.key),
+            ..self
+        }
+    }
+}
+
+/// `v` if it is finite and > 0.
+pub fn positive(key: &str, v: f64) -> Result<f64, Invalid> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(Invalid::new(key, v.to_string(), "a finite number > 0"))
+    }
+}
+
+/// `v` if it is finite and ≥ 0.
+pub fn non_negative(key: &str, v: f64) -> Result<f64, Invalid> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(Invalid::new(key, v.to_string(), "a finite number ≥ 0"))
+    }
+}
+
+/// Three finite numbers, times `to_si`.
+pub fn finite3(key: &str, v: [f64; 3], to_si: f64) -> Result<Vector3<f64>, Invalid> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(Vector3::from(v) * to_si)
+    } else {
+        Err(Invalid::new(key, format!("{v:?}"), "three finite numbers"))
+    }
+}
+
+/// Adds "did you mean `x`?" to serde's "unknown field `y`, expected one of `a`, `b`".
+pub fn suggest(message: String) -> String {
+    let Some(rest) = message.split("unknown field `").nth(1) else {
+        return message;
+    };
+    let Some((unknown, expected)) = rest.split_once('`') else {
+        return message;
+    };
+    let best = expected
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .map(|candidate| (strsim::damerau_levenshtein(unknown, candidate), candidate))
+        .min();
+    match best {
+        Some((distance, candidate)) if distance <= 3 => {
+            format!("{}; did you mean `{candidate}`?", message.trim_end())
+        }
+        _ => message,
+    }
+}

@@ -1,0 +1,7 @@
+//! What a run leaves behind: the files `twin scenario` and `twin rehearse` write
+//! ([`report`]), figures like the thesis's ([`plots`]) and rerun recordings
+//! ([`recording`]).
+
+pub mod plots;
+pub mod recording;
+pub mod report;

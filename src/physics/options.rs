@@ -1,0 +1,101 @@
+//! The physics twin's options and `[simulation]`, the table that sets them.
+
+use serde::Deserialize;
+
+use crate::config::{self, Invalid};
+use crate::pipeline::card::ServoGains;
+use crate::units::GRAVITY_Z_M_S2;
+
+/// Options of the simulated rig.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimOptions {
+    /// Time step (s) (default 1e-3).
+    pub dt_s: f64,
+    /// Gravity along Z (m/s²) (default −9.81).
+    pub gravity_m_s2: f64,
+    /// rapier solver iterations, i.e. substeps, per step (default 2). Each costs about
+    /// 20 µs (the multibody's dynamics are rebuilt per substep) and halves the time
+    /// discretisation: against an 8-substep run of the mixed six-axis motion the plate
+    /// deviates by 77 µm with 1, 33 µm with 2, 18 µm with 3.
+    pub solver_iterations: usize,
+    /// Constraint (PGS) iterations inside each substep (default 4). Cheap; they close
+    /// the loops: with 2 substeps the mixed run's largest gap is 1.03 µm with 1
+    /// iteration, 0.096 µm with 2 and 0.023 µm with 4.
+    pub constraint_iterations: usize,
+    /// Project the open legs back onto the plate after every step (default false).
+    /// It closes the loop to the URDF's rounding at any iteration count, but it was
+    /// measured to cost dynamic fidelity: held by its static forces alone, the plate
+    /// drifts 16 µm in 0.3 s with 2 substeps of 1 constraint iteration and the
+    /// projection, 0.25 µm without.
+    pub project_closures: bool,
+    /// Servo gains.
+    pub gains: ServoGains,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            dt_s: 1e-3,
+            gravity_m_s2: GRAVITY_Z_M_S2,
+            solver_iterations: 2,
+            constraint_iterations: 4,
+            project_closures: false,
+            gains: ServoGains::default(),
+        }
+    }
+}
+
+/// `[simulation]`: the physics keys, and the run's `seed` and `output_dir`, which the
+/// scenario reads ([`SimulationToml::seed`], [`SimulationToml::output_dir`]).
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationToml {
+    seed: Option<u64>,
+    output_dir: Option<String>,
+    dt_ms: Option<f64>,
+    solver_iterations: Option<usize>,
+    constraint_iterations: Option<usize>,
+    project_closures: Option<bool>,
+}
+
+impl SimulationToml {
+    /// `seed`: the seed of the sensor noise, if given.
+    pub fn seed(&self) -> Option<u64> {
+        self.seed
+    }
+
+    /// `output_dir`: where the run writes, if given.
+    pub fn output_dir(&self) -> Option<&str> {
+        self.output_dir.as_deref()
+    }
+
+    /// The physics options, with `gains` for the servos: dt > 0 and at least one
+    /// substep and one constraint iteration; [`SimOptions::default`] where not given.
+    pub fn options(&self, gains: ServoGains) -> Result<SimOptions, Invalid> {
+        let defaults = SimOptions::default();
+        let at_least_one = |key: &str, v: Option<usize>, default: usize| match v {
+            None => Ok(default),
+            Some(0) => Err(Invalid::new(key, "0", "at least 1")),
+            Some(n) => Ok(n),
+        };
+        Ok(SimOptions {
+            dt_s: match self.dt_ms {
+                None => defaults.dt_s,
+                Some(v) => config::positive("dt_ms", v)? * 1e-3,
+            },
+            solver_iterations: at_least_one(
+                "solver_iterations",
+                self.solver_iterations,
+                defaults.solver_iterations,
+            )?,
+            constraint_iterations: at_least_one(
+                "constraint_iterations",
+                self.constraint_iterations,
+                defaults.constraint_iterations,
+            )?,
+            project_closures: self.project_closures.unwrap_or(defaults.project_closures),
+            gains,
+            ..defaults
+        })
+    }
+}

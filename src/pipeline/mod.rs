@@ -1,0 +1,13 @@
+//! Stages 1–4 of the pipeline (DIGEST §6), each owning its configuration:
+//! - [`profile`]: stage 1, the command profile (`[profile]`, its [`channel`]s) integrated
+//!   to plate poses;
+//! - [`setpoints`]: stages 2 and 3, inverse kinematics of every pose, the limit check
+//!   (with [`interference`], clashes between legs and plate) and the set-point table;
+//! - [`card`]: stage 4, the motion card (`[controller]`) playing the set-points at its
+//!   real interval, and its servo gains.
+
+pub mod card;
+pub mod channel;
+pub mod interference;
+pub mod profile;
+pub mod setpoints;
