@@ -18,16 +18,19 @@ pub const STANDARD_GRAVITY: f64 = 9.80665;
 pub const GRAVITY_Z_M_S2: f64 = -9.81;
 
 /// A nalgebra vector as glam's.
+#[inline]
 pub fn to_glam(v: &Vector3<f64>) -> DVec3 {
     DVec3::new(v.x, v.y, v.z)
 }
 
 /// A glam vector as nalgebra's.
+#[inline]
 pub fn to_na(v: DVec3) -> Vector3<f64> {
     Vector3::new(v.x, v.y, v.z)
 }
 
 /// A nalgebra isometry as a rapier (glam) pose.
+#[inline]
 pub fn pose_to_glam(iso: &Isometry3<f64>) -> rapier3d_f64::math::Pose {
     let q = iso.rotation.quaternion();
     rapier3d_f64::math::Pose::from_parts(
@@ -37,6 +40,7 @@ pub fn pose_to_glam(iso: &Isometry3<f64>) -> rapier3d_f64::math::Pose {
 }
 
 /// A rapier (glam) pose as a nalgebra isometry.
+#[inline]
 pub fn pose_to_na(p: &rapier3d_f64::math::Pose) -> Isometry3<f64> {
     let q = p.rotation;
     Isometry3::from_parts(
