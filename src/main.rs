@@ -89,6 +89,10 @@ enum Command {
         /// recording goes to DIR/recording.rrd.
         #[arg(long)]
         spawn: bool,
+        /// Also run the full motion at a quarter of the physics step and report the
+        /// engine's numerical error (fidelity.numerical_rms in report.json).
+        #[arg(long)]
+        convergence: bool,
     },
     /// Rehearse a rocket flight: cue it onto the rig (classical washout), play it on the
     /// physics twin with the virtual IMU, and say what the test can and cannot reproduce.
@@ -144,7 +148,8 @@ fn run(cli: Cli) -> Result<bool> {
             plots,
             rrd,
             spawn,
-        } => cli::scenario::scenario_cmd(&model, &scenario, out, plots, rrd, spawn),
+            convergence,
+        } => cli::scenario::scenario_cmd(&model, &scenario, out, plots, rrd, spawn, convergence),
         Command::Rehearse {
             flight,
             out,

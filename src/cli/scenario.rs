@@ -18,6 +18,7 @@ pub fn scenario_cmd(
     plots: bool,
     rrd: Option<PathBuf>,
     spawn: bool,
+    convergence: bool,
 ) -> Result<bool> {
     let scenario = Scenario::load(path)?;
     let dir = out.unwrap_or_else(|| scenario.output_dir.clone());
@@ -28,6 +29,7 @@ pub fn scenario_cmd(
         } else {
             0.0
         },
+        convergence,
         ..Default::default()
     };
     let study =
@@ -79,6 +81,16 @@ pub fn scenario_cmd(
     }
     if let Some(budget) = &study.budget {
         print_budget(budget);
+    }
+    if let Some(numerical) = &study.numerical_rms {
+        print!(
+            "\nnumerical error (RMS change of the noiseless record at 1/{} of the step):",
+            study::CONVERGENCE_REFINEMENT
+        );
+        for (name, v) in study::AXES.iter().zip(numerical) {
+            print!(" {name} {v:.3e}");
+        }
+        println!(" (m/s², rad/s)");
     }
     println!(
         "\nloop-closure gap {:.2e} m, plate tracking {:.3} mm RMS; {} runs in {:.2} s wall ({} physics steps of the full run in {:.2} s)",

@@ -84,6 +84,9 @@ pub fn json(study: &Study, scenario: &Scenario) -> Value {
             "physics_step_mean_us": study.physics_wall_s * 1e6 / study.physics_steps.max(1) as f64,
         },
     });
+    if let Some(numerical) = &study.numerical_rms {
+        report["fidelity"]["numerical_rms"] = per_axis(numerical);
+    }
     if let Some(b) = &study.budget {
         let budget: Map<String, Value> = Source::ALL
             .iter()

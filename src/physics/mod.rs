@@ -162,6 +162,9 @@ pub struct SimRig {
     home_length_m: [f64; 3],
     /// The model's joint names, for messages.
     joint_names: Vec<String>,
+    /// The plate's mean linear and angular acceleration over the last step (world
+    /// axes), for extrapolating the next step's end.
+    last_mean_accel: Option<(Vector3<f64>, Vector3<f64>)>,
     /// Simulated time (s).
     pub time_s: f64,
 }
@@ -196,22 +199,40 @@ impl SimRig {
             .map(|h| pose_to_na(self.world.bodies[h].position()))
     }
 
-    /// The plate's centre-of-mass velocity and angular velocity, world axes.
+    /// The plate's centre-of-mass velocity and angular velocity now, world axes, from
+    /// the multibody's own state: the plate link's body Jacobian (refreshed by the last
+    /// substep's forward kinematics) times the generalised velocities. rapier copies a
+    /// multibody's velocities onto its rigid bodies only after the non-final substeps,
+    /// so the plate body's own `linvel` and `angvel` trail its pose by a substep.
     fn plate_velocity(&self) -> (Vector3<f64>, Vector3<f64>) {
-        let rb = &self.world.bodies[self.plate];
-        (to_na(rb.linvel()), to_na(rb.angvel()))
+        let joints = &self.world.multibody_joints;
+        let link = joints
+            .rigid_body_link(self.plate)
+            .expect("the plate is a multibody link");
+        let mb = joints
+            .get_multibody(link.multibody)
+            .expect("the plate's multibody");
+        let v = mb.body_jacobian(link.id) * mb.generalized_velocity();
+        (
+            Vector3::new(v[0], v[1], v[2]),
+            Vector3::new(v[3], v[4], v[5]),
+        )
     }
 
     /// The plate's pose, centre of mass and angular velocity now (accelerations zero:
-    /// [`SimRig::step`] fills them in).
+    /// [`SimRig::step`] fills them in). The centre of mass is taken from the pose:
+    /// rapier refreshes a multibody link's world mass properties only after the
+    /// non-final substeps.
     fn plate_motion(&self) -> PlateMotion {
         let rb = &self.world.bodies[self.plate];
+        let world_from_plate = pose_to_na(rb.position());
         PlateMotion {
-            com_m: to_na(rb.center_of_mass()),
+            com_m: (world_from_plate * nalgebra::Point3::from(to_na(rb.local_center_of_mass())))
+                .coords,
             com_accel_m_s2: Vector3::zeros(),
-            angvel_rad_s: to_na(rb.angvel()),
+            angvel_rad_s: self.plate_velocity().1,
             ang_accel_rad_s2: Vector3::zeros(),
-            world_from_plate: pose_to_na(rb.position()),
+            world_from_plate,
         }
     }
 
@@ -259,6 +280,29 @@ impl SimRig {
             setpoint,
             setpoint_velocity,
         })
+    }
+
+    /// One step following `card` from the rig's time: [`SimRig::step`] toward the
+    /// card's set-point at [`SimRig::servo_lead_s`] into the step, with its rate at the
+    /// step's middle as the feed-forward. The implicit spring and damping act at the
+    /// end of each of rapier's substeps; the feed-forward force Kd q̇_sp is explicit,
+    /// constant over the step, so its impulse is the continuous law's when q̇_sp is
+    /// taken at the middle.
+    pub fn follow(&mut self, card: &Card) -> Result<StepReport, PhysicsError> {
+        let setpoint = card.setpoint(self.time_s + self.servo_lead_s());
+        let (_, velocity) = card.setpoint_and_velocity(self.time_s + 0.5 * self.options.dt_s);
+        self.step(&setpoint, &velocity)
+    }
+
+    /// When in a step the servos' set-point acts (s after its start). rapier applies
+    /// the implicit spring and damping at the end of each of its S substeps of
+    /// h = dt/S, t + h, t + 2h, …, t + dt, with one set-point for them all; the
+    /// set-point of their mean time, t + (S + 1) h / 2, leaves an error that is linear
+    /// in time about it and averages out over the step. A set-point taken at the step's
+    /// start instead delays the servos, and the plate, by (S + 1) h / 2.
+    pub fn servo_lead_s(&self) -> f64 {
+        let substeps = self.options.solver_iterations as f64;
+        self.options.dt_s * (substeps + 1.0) / (2.0 * substeps)
     }
 
     /// One step with the six actuators applying `effort` (N, N·m) directly, servos off;
@@ -346,8 +390,22 @@ impl SimRig {
         report.closure_gap_m = self.closure_gaps();
         let after = self.plate_velocity();
         report.plate = self.plate_motion();
-        report.plate.com_accel_m_s2 = (after.0 - before.0) / dt;
-        report.plate.ang_accel_rad_s2 = (after.1 - before.1) / dt;
+        // rapier's substeps are symplectic Euler: a velocity it reports is the mean
+        // over the substep that ended, that of h/2 before its end. So the step's mean
+        // acceleration, from two such velocities, is that of dt/2 + h/2 before the
+        // step's end, and the end's is extrapolated from the last two means (second
+        // order); the angular velocity is carried on by h/2 with it.
+        let h = dt / self.options.solver_iterations as f64;
+        let mean = ((after.0 - before.0) / dt, (after.1 - before.1) / dt);
+        let ahead = (0.5 * dt + 0.5 * h) / dt;
+        let (linear, angular) = match self.last_mean_accel {
+            Some((l, a)) => (mean.0 + ahead * (mean.0 - l), mean.1 + ahead * (mean.1 - a)),
+            None => mean,
+        };
+        self.last_mean_accel = Some(mean);
+        report.plate.com_accel_m_s2 = linear;
+        report.plate.ang_accel_rad_s2 = angular;
+        report.plate.angvel_rad_s = after.1 + 0.5 * h * angular;
         for (c, a) in self.actuators.iter().enumerate() {
             for (what, value) in [
                 ("encoder position", report.position[c]),
@@ -457,7 +515,7 @@ impl SimRig {
 pub struct SimSample {
     /// Time at the end of the step (s).
     pub time_s: f64,
-    /// The card's set-point the servos followed (changes from home).
+    /// The card's set-point at `time_s` (changes from home).
     pub setpoint: [f64; 6],
     /// What the step reported.
     pub report: StepReport,
@@ -513,12 +571,11 @@ pub fn simulate(rig: &mut SimRig, card: &Card, duration_s: f64) -> SimRun {
     let dt = rig.options.dt_s;
     let steps = (duration_s / dt).round() as usize;
     let mut samples = Vec::with_capacity(steps);
-    for k in 0..steps {
-        let (setpoint, velocity) = card.setpoint_and_velocity(k as f64 * dt);
-        match rig.step(&setpoint, &velocity) {
+    for _ in 0..steps {
+        match rig.follow(card) {
             Ok(report) => samples.push(SimSample {
                 time_s: rig.time_s,
-                setpoint,
+                setpoint: card.setpoint(rig.time_s),
                 report,
                 plate: rig.plate_pose(),
             }),

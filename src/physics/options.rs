@@ -13,14 +13,17 @@ pub struct SimOptions {
     pub dt_s: f64,
     /// Gravity along Z (m/s²) (default −9.81).
     pub gravity_m_s2: f64,
-    /// rapier solver iterations, i.e. substeps, per step (default 2). Each costs about
-    /// 20 µs (the multibody's dynamics are rebuilt per substep) and halves the time
-    /// discretisation: against an 8-substep run of the mixed six-axis motion the plate
-    /// deviates by 77 µm with 1, 33 µm with 2, 18 µm with 3.
+    /// rapier solver iterations, i.e. substeps, per step (default 1). Each costs about
+    /// 20 µs (the multibody's dynamics are rebuilt per substep). Against a converged
+    /// MuJoCo reference of the mixed six-axis test (`tests/physics_reference.rs`), one
+    /// substep puts the encoders and the plate within 0.12 % of their signal and the
+    /// gyros within 0.06 %, with no delay; two halve the encoders' error (0.06 %) but
+    /// not the gyros' (0.10–0.16 %), and neither brings the accelerometer, which a
+    /// shorter step does, below 0.26–0.83 %.
     pub solver_iterations: usize,
     /// Constraint (PGS) iterations inside each substep (default 4). Cheap; they close
     /// the loops: with 2 substeps the mixed run's largest gap is 1.03 µm with 1
-    /// iteration, 0.096 µm with 2 and 0.023 µm with 4.
+    /// iteration, 0.096 µm with 2 and 0.023 µm with 4; with 1 substep of 4, 0.093 µm.
     pub constraint_iterations: usize,
     /// Project the open legs back onto the plate after every step (default false).
     /// It closes the loop to the URDF's rounding at any iteration count, but it was
@@ -37,7 +40,7 @@ impl Default for SimOptions {
         Self {
             dt_s: 1e-3,
             gravity_m_s2: GRAVITY_Z_M_S2,
-            solver_iterations: 2,
+            solver_iterations: 1,
             constraint_iterations: 4,
             project_closures: false,
             gains: ServoGains::default(),

@@ -90,7 +90,9 @@ pub enum Source {
     /// the commanded motion as the card's clock plays it (forward kinematics of the
     /// card's output with a point at every profile sample), so that a perfect servo does
     /// not expose the cubic's acceleration jumps that real servos smooth
-    /// ([`Source::ContourInterpolation`]).
+    /// ([`Source::ContourInterpolation`]). Its contribution is therefore measured against
+    /// the servos on that same every-sample card, not against the full run, so that the
+    /// interpolation's share is not counted twice.
     ServoTracking,
     /// The card plays its 10 ms points at 10.12 ms (DIGEST §7). Removed: the card at its
     /// commanded interval.
@@ -167,7 +169,16 @@ pub struct Options {
     /// Keep every link's simulated pose this many times per second of simulated time
     /// (for recordings; 0 keeps none).
     pub frames_per_s: f64,
+    /// Also run the full motion at [`CONVERGENCE_REFINEMENT`] times finer a step and
+    /// report how much the record changes ([`Study::numerical_rms`]): the engine's own
+    /// share of the error.
+    pub convergence: bool,
 }
+
+/// How many times finer the step of the convergence run is: at a quarter of the
+/// default step the twin is within 0.3 % of a converged MuJoCo reference on every
+/// channel (`tests/physics_reference.rs`).
+pub const CONVERGENCE_REFINEMENT: usize = 4;
 
 impl Default for Options {
     /// The budget, no frames: what `twin scenario` needs without a recording.
@@ -175,6 +186,7 @@ impl Default for Options {
         Self {
             budget: true,
             frames_per_s: 0.0,
+            convergence: false,
         }
     }
 }
@@ -194,7 +206,7 @@ pub struct Frame {
 pub struct StepTrace {
     /// Time at the end of the step (s).
     pub time_s: f64,
-    /// The card's set-point the servos followed (changes from home: m, m, m, rad, rad, rad).
+    /// The card's set-point at `time_s` (changes from home: m, m, m, rad, rad, rad).
     pub setpoint: [f64; 6],
     /// What the step reported: encoders, efforts, closure gaps, plate motion.
     pub report: StepReport,
@@ -278,6 +290,10 @@ pub struct Study {
     pub static_reading: [f64; 6],
     /// Where the error against the thesis comes from (when asked for).
     pub budget: Option<Budget>,
+    /// The engine's numerical error (when asked for, [`Options::convergence`]): per
+    /// axis, the RMS change of the noiseless record when the full run's step is made
+    /// [`CONVERGENCE_REFINEMENT`] times finer (m/s², rad/s).
+    pub numerical_rms: Option<[f64; 6]>,
     /// Every physics step of the full run (the budget's variants are not kept).
     pub trace: Vec<StepTrace>,
     /// The full run's link poses at [`Options::frames_per_s`].
@@ -456,8 +472,8 @@ fn physics_motion(
     let mut trace = Vec::with_capacity(steps);
     let (mut gap, mut track_sq) = (0.0f64, 0.0);
     for k in 0..steps {
-        let (setpoint, velocity) = card.setpoint_and_velocity(k as f64 * dt);
-        let report = rig.step(&setpoint, &velocity).map_err(failed)?;
+        let report = rig.follow(card).map_err(failed)?;
+        let setpoint = card.setpoint(rig.time_s);
         gap = gap
             .max(report.closure_gap_m[0])
             .max(report.closure_gap_m[1]);
@@ -564,6 +580,14 @@ fn perfect_servo_motion(
     })
 }
 
+/// When the DAQ reads the physics: every `every`-th step of `dt` (s), from step `phase`.
+#[derive(Clone, Copy)]
+struct DaqClock {
+    dt: f64,
+    every: usize,
+    phase: usize,
+}
+
 /// Reads `motion` with `spec` as the DAQ records it: every `every`-th step. With
 /// `static_gravity` the sensor reads that fixed specific force of gravity (sensor axes)
 /// instead of projecting g through the plate's attitude.
@@ -573,9 +597,9 @@ fn record(
     gravity: &Vector3<f64>,
     static_gravity: Option<&Vector3<f64>>,
     seed: u64,
-    dt: f64,
-    every: usize,
+    clock: DaqClock,
 ) -> Vec<ImuSample> {
+    let DaqClock { dt, every, phase } = clock;
     let mut state = ImuState::new(spec, seed);
     let mut out = Vec::with_capacity(motion.len() / every + 1);
     for (k, plate) in motion.iter().enumerate() {
@@ -587,7 +611,7 @@ fn record(
             }
         };
         let sample = imu::sample(spec, &mut state, &f, &w, dt);
-        if k % every == 0 {
+        if k % every == phase {
             out.push(sample);
         }
     }
@@ -693,7 +717,18 @@ pub fn run(
                 .then_some(&static_g);
             let plate = &motion(MotionKind::without(removed)).plate;
             let s = sensor_without(spec, removed);
-            record(&s, plate, &gravity, fixed, scenario.seed, dt, every)
+            record(
+                &s,
+                plate,
+                &gravity,
+                fixed,
+                scenario.seed,
+                DaqClock {
+                    dt,
+                    every,
+                    phase: 0,
+                },
+            )
         })
         .collect();
 
@@ -704,6 +739,20 @@ pub fn run(
     let budget = options
         .budget
         .then(|| error_budget(&rows, &variants, &records, &minus_g));
+    let numerical_rms = if options.convergence {
+        let coarse = &motion(MotionKind::without(&[])).plate;
+        Some(numerical_rms(
+            model,
+            scenario,
+            &trajectory,
+            &plan,
+            coarse,
+            steps,
+            every,
+        )?)
+    } else {
+        None
+    };
     let full = motions
         .into_iter()
         .find(|(k, _)| *k == MotionKind::without(&[]))
@@ -714,6 +763,7 @@ pub fn run(
         rows,
         axes,
         budget,
+        numerical_rms,
         loop_closure_max_m: full.loop_closure_max_m,
         plate_tracking_rms_m: (full.tracking_sq_m2 / steps.max(1) as f64).sqrt(),
         physics_steps: full.physics_steps,
@@ -777,6 +827,52 @@ fn plate_motions(
             motion.map(|m| (kind, m))
         })
         .collect()
+}
+
+/// The engine's share of the error: the full run again at a [`CONVERGENCE_REFINEMENT`]
+/// times finer step, both motions read by the noiseless sensor at the same DAQ times;
+/// per axis the RMS of the difference.
+fn numerical_rms(
+    model: &RigModel,
+    scenario: &Scenario,
+    trajectory: &Trajectory,
+    plan: &Plan,
+    coarse: &[PlateMotion],
+    steps: usize,
+    every: usize,
+) -> Result<[f64; 6], StudyError> {
+    let spec = scenario.sensor.as_ref().ok_or(StudyError::NoSensor)?;
+    let r = CONVERGENCE_REFINEMENT;
+    let mut fine = scenario.clone();
+    fine.simulation.dt_s /= r as f64;
+    let card = Card::new(&plan.setpoints, &scenario.controller);
+    let motion = physics_motion(model, &fine, trajectory, &card, steps * r, 0.0)?;
+    let (quiet, dt) = (spec.without_noise(), scenario.simulation.dt_s);
+    let gravity = Vector3::new(0.0, 0.0, scenario.simulation.gravity_m_s2);
+    let seed = scenario.seed;
+    let a = record(
+        &quiet,
+        coarse,
+        &gravity,
+        None,
+        seed,
+        DaqClock {
+            dt,
+            every,
+            phase: 0,
+        },
+    );
+    // The fine run's sample at the end of the same coarse step.
+    let fine_clock = DaqClock {
+        dt: dt / r as f64,
+        every: every * r,
+        phase: r - 1,
+    };
+    let b = record(&quiet, &motion.plate, &gravity, None, seed, fine_clock);
+    let n = a.len().min(b.len());
+    Ok(std::array::from_fn(|c| {
+        rms((0..n).map(|k| channels(&a[k])[c] - channels(&b[k])[c]))
+    }))
 }
 
 /// The sensor with the sensor-side sources in `removed` taken out.
@@ -891,10 +987,15 @@ fn error_budget(
     let pairs: Vec<(usize, usize)> = Source::ALL
         .into_iter()
         .map(|s| {
-            if s == Source::Noise {
-                (0, noiseless)
-            } else {
-                (noiseless, find(&[Source::Noise, s]))
+            match s {
+                Source::Noise => (0, noiseless),
+                // The perfect servo has a point at every sample: compare it with the
+                // servos given the same card.
+                Source::ServoTracking => (
+                    find(&[Source::Noise, Source::ContourInterpolation]),
+                    find(&[Source::Noise, s]),
+                ),
+                _ => (noiseless, find(&[Source::Noise, s])),
             }
         })
         .collect();

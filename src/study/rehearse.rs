@@ -110,6 +110,7 @@ pub fn run(
         study::Options {
             budget: false,
             frames_per_s,
+            convergence: false,
         },
     )
     .map_err(|e| e.to_string())?;
