@@ -55,8 +55,17 @@ impl SimRig {
                 (i, handles)
             })
             .collect();
+        // One joint of each multibody: every leg's active revolute.
+        let multibodies = model
+            .legs
+            .iter()
+            .map(|leg| {
+                joint_handles[leg.joint_indices[0]].expect("leg joints are multibody joints")
+            })
+            .collect();
         let mut rig = Self {
             world,
+            multibodies,
             plate: bodies[model.plate_link].expect("kept link"),
             bodies,
             actuators,
@@ -72,8 +81,10 @@ impl SimRig {
         rig.assemble(model, &q, start, &joint_handles, ball_handle);
         // rapier gives angular DOFs a default damping of 0.1; the rig's passive joints
         // have none modelled, and the servos set their own.
-        if let Some((mb, _)) = rig.world.multibody_joints.get_mut(ball_handle) {
-            mb.damping_mut().fill(0.0);
+        for k in 0..rig.multibodies.len() {
+            if let Some((mb, _)) = rig.world.multibody_joints.get_mut(rig.multibodies[k]) {
+                mb.damping_mut().fill(0.0);
+            }
         }
         Ok(rig)
     }
@@ -106,7 +117,7 @@ impl SimRig {
                 l.joint.apply_displacement(&[value]);
             }
         }
-        self.forward_kinematics(ball);
+        self.forward_kinematics();
         // The ball: the rotation that puts the plate at the start attitude.
         let plate_target = Isometry3::from_parts(
             start.position_m.into(),
@@ -132,7 +143,7 @@ impl SimRig {
                 l.joint.apply_displacement(&[delta.x, delta.y, delta.z]);
             }
         }
-        self.forward_kinematics(ball);
+        self.forward_kinematics();
     }
 }
 
@@ -231,7 +242,11 @@ fn insert_bodies(
 }
 
 /// The tree's joints, but those of the ball, as multibody joints in tree order; the
-/// handle of each model joint inserted.
+/// handle of each model joint inserted. Each leg the tree leaves open becomes a
+/// multibody of its own, rooted at a fixed copy of the base: rapier builds a
+/// multibody's mass matrix densely over all its DOFs every substep, so three small
+/// multibodies cost far less than one that holds the legs together only through the
+/// fixed base (the closures couple them either way, as impulse joints).
 fn insert_tree_joints(
     world: &mut PhysicsWorld,
     model: &RigModel,
@@ -239,11 +254,22 @@ fn insert_tree_joints(
     ball_joints: &[usize],
 ) -> Result<Vec<Option<MultibodyJointHandle>>, PhysicsError> {
     let body = |i: usize| bodies[i].expect("kept link");
+    let open_actives: Vec<usize> = (0..3)
+        .filter(|&i| i != model.tree_leg)
+        .map(|i| model.legs[i].joint_indices[0])
+        .collect();
     let mut joint_handles = vec![None; model.joints.len()];
     for (k, j) in model.joints.iter().enumerate() {
         if ball_joints.contains(&k) {
             continue;
         }
+        let parent = if open_actives.contains(&k) {
+            world.insert_body(
+                RigidBodyBuilder::fixed().pose(*world.bodies[body(j.parent)].position()),
+            )
+        } else {
+            body(j.parent)
+        };
         let align = Isometry3::from_parts(Vector3::zeros().into(), x_to(&j.axis));
         let mask = match j.kind {
             JointKind::Revolute => JointAxesMask::LOCKED_REVOLUTE_AXES,
@@ -256,7 +282,7 @@ fn insert_tree_joints(
             .build();
         joint_handles[k] = Some(
             world
-                .insert_multibody_joint(body(j.parent), body(j.child), joint)
+                .insert_multibody_joint(parent, body(j.child), joint)
                 .ok_or_else(|| PhysicsError::JointRefused {
                     joint: j.name.clone(),
                 })?,

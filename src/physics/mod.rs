@@ -147,6 +147,8 @@ enum Drive<'a> {
 /// The simulated rig: the rapier world and the handles into it.
 pub struct SimRig {
     world: PhysicsWorld,
+    /// One joint of each multibody (a leg each; the tree leg's carries the plate).
+    multibodies: Vec<MultibodyJointHandle>,
     /// rapier body of each model link (None for the massless links inside the ball).
     bodies: Vec<Option<RigidBodyHandle>>,
     plate: RigidBodyHandle,
@@ -170,11 +172,14 @@ pub struct SimRig {
 }
 
 impl SimRig {
-    fn forward_kinematics(&mut self, any_joint: MultibodyJointHandle) {
+    /// Forward kinematics of every multibody, and their rigid bodies moved to match.
+    fn forward_kinematics(&mut self) {
         let bodies = &mut self.world.bodies;
-        if let Some((mb, _)) = self.world.multibody_joints.get_mut(any_joint) {
-            mb.forward_kinematics(bodies, false);
-            mb.update_rigid_bodies(bodies, true);
+        for handle in &self.multibodies {
+            if let Some((mb, _)) = self.world.multibody_joints.get_mut(*handle) {
+                mb.forward_kinematics(bodies, false);
+                mb.update_rigid_bodies(bodies, true);
+            }
         }
     }
 
@@ -443,7 +448,6 @@ impl SimRig {
     fn project_closures(&mut self) {
         let pose = self.plate_pose();
         let q = kinematics::inverse(&self.geometry, &pose);
-        let mut any = None;
         for k in 0..self.open_legs.len() {
             let (i, handles) = self.open_legs[k];
             // (position, coordinate index: 3 = about x, 0 = along x).
@@ -459,12 +463,9 @@ impl SimRig {
                         l.joint.apply_displacement(&[position - current]);
                     }
                 }
-                any = Some(*handle);
             }
         }
-        if let Some(handle) = any {
-            self.forward_kinematics(handle);
-        }
+        self.forward_kinematics();
     }
 
     /// Holds `setpoint` for `duration_s`, then restarts the clock at zero: the rig at
