@@ -182,3 +182,33 @@ fn sensor_preset_values_can_be_overridden() {
         "{err}"
     );
 }
+
+#[test]
+fn expressions_take_numbers_as_users_type_them() {
+    // Scientific notation is a number, not the variable `e3` (issue #15).
+    let with = |x: &str| {
+        let text = format!("{MINIMAL}[profile.accel_mm_s2]\nx = \"{x}\"\n");
+        Scenario::parse(&text, "m.toml").unwrap_or_else(|e| panic!("{x}: {e}"))
+    };
+    for (written, plain) in [
+        ("1e3*cos(10*t)", "1000*cos(10*t)"),
+        ("2.5E-2*t", "0.025*t"),
+        ("1e+2 - .5", "100 - 0.5"),
+        ("3*E", "3*2.718281828459045"),
+    ] {
+        let (a, b) = (with(written), with(plain));
+        for t in [0.0, 0.1, 0.37] {
+            let (x, y) = (a.profile.accel[0].at(t), b.profile.accel[0].at(t));
+            assert!(
+                (x - y).abs() <= 1e-12 * y.abs().max(1.0),
+                "{written}: {x} against {y} at {t} s"
+            );
+        }
+    }
+    // A misspelt exponent is still refused, naming the key.
+    let err = refuse(&format!("{MINIMAL}[profile.accel_mm_s2]\nx = \"1e*t\"\n"));
+    assert!(
+        err.contains("profile.accel_mm_s2.x") && err.contains("1e*t"),
+        "{err}"
+    );
+}

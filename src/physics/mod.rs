@@ -1,10 +1,11 @@
 //! The physics twin: the closed-chain rig as a rapier (`rapier3d-f64`) multibody, built
 //! from the [`RigModel`] (no geometry typed twice).
 //!
-//! - The tree of the URDF becomes one multibody rooted at the fixed base: per leg the
-//!   active revolute, passive revolute and prismatic joints as rapier multibody joints,
-//!   and the tree leg's spherical joint (three revolutes meeting in a point in the URDF)
-//!   as one rapier spherical multibody joint, the massless links between them dropped.
+//! - The tree of the URDF becomes one multibody per leg, rooted at the fixed base (the
+//!   open legs at fixed copies of it): the active revolute, passive revolute and
+//!   prismatic joints as rapier multibody joints, and on the tree leg the spherical
+//!   joint (three revolutes meeting in a point in the URDF) as one rapier spherical
+//!   multibody joint to the plate, the massless links between them dropped.
 //! - The other two spherical closures are rapier impulse joints (a multibody is a
 //!   tree and refuses a loop).
 //! - Masses and inertias come from the URDF inertials; there are no colliders.

@@ -3,9 +3,16 @@
 
 use std::path::Path;
 
-use exmex::prelude::*;
+use exmex::{Express, FlatEx, FloatOpsFactory, MatchLiteral, literal_matcher_from_pattern};
 
 use crate::config::Invalid;
+
+// Numbers as users type them, scientific notation included ("1e3", "2.5E-2"): exmex's
+// own matcher, `^(\.?[0-9]+(\.[0-9]+)?)`, stops at the exponent, so "1e3" was refused.
+literal_matcher_from_pattern!(Number, r"^(\.?[0-9]+(\.[0-9]+)?([eE][+-]?[0-9]+)?)");
+
+/// An expression in `t` with [`Number`] literals.
+type Expr = FlatEx<f64, FloatOpsFactory<f64>, Number>;
 
 /// A profile channel, giving SI values at any time.
 #[derive(Clone, Debug)]
@@ -21,7 +28,7 @@ pub struct Channel {
 #[derive(Clone, Debug)]
 enum Source {
     Constant(f64),
-    Expression(Box<FlatEx<f64>>),
+    Expression(Box<Expr>),
     Table { times_s: Vec<f64>, values: Vec<f64> },
 }
 
@@ -39,7 +46,7 @@ impl Channel {
     /// The expression `text` in `t`, its values times `to_si`; `key` names it in errors.
     pub fn expression(key: &str, text: &str, to_si: f64) -> Result<Self, Invalid> {
         let refused = |expected: String| Invalid::new(key, format!("\"{text}\""), expected);
-        let expr = exmex::parse::<f64>(text).map_err(|e| {
+        let expr = Expr::parse(text).map_err(|e| {
             refused(format!(
                 "an expression in t, such as \"1000*cos(10*t)\" ({e})"
             ))
