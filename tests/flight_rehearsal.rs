@@ -293,3 +293,31 @@ proptest! {
         prop_assert!(plan.clashes.is_empty(), "{}", plan.clashes[0]);
     }
 }
+
+/// A window the flight does not cover, or shorter than one card interval, is refused
+/// naming the key, the value and what was expected, before anything runs (issue #15:
+/// the short one panicked, the one outside was rehearsed on the held last row).
+#[test]
+fn a_cueing_window_outside_the_flight_or_too_short_is_refused() {
+    let g = STANDARD_GRAVITY;
+    let flight = plain_flight(&[
+        (0.0, [g, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        (5.0, [g, 0.0, 0.0, 0.0, 0.0, 0.0]),
+    ]);
+    let model = common::sp100d();
+    let mut params = Params::preset("classical").unwrap();
+    for (window, expected) in [
+        ([4.0, 6.0], "inside the flight, which runs from 0 s to 5 s"),
+        (
+            [1.0, 1.005],
+            "at least 10.000 ms, one of the card's intervals",
+        ),
+    ] {
+        params.window_s = Some(window);
+        let err = cueing::cue(&model, &flight, &params, 1e-3, 0.01, &Rotation3::identity())
+            .map(|_| ())
+            .unwrap_err();
+        assert!(err.starts_with("cueing.window_s = ["), "{err}");
+        assert!(err.contains(expected), "{err}");
+    }
+}

@@ -28,7 +28,13 @@ pub fn rehearse_cmd(
     };
     let r = rehearse::run(model, flight, &base, frames)
         .map_err(anyhow::Error::msg)
-        .with_context(|| format!("rehearsing {}", flight_path.display()))?;
+        .with_context(|| {
+            format!(
+                "rehearsing {} on {}",
+                flight_path.display(),
+                base_path.display()
+            )
+        })?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     write_atomically(&dir.join("imu.csv"), &report::imu_csv(&r.study))?;
     write_atomically(&dir.join("expected.csv"), &report::expected_csv(&r.study))?;

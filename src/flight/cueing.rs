@@ -454,6 +454,7 @@ pub fn cue(
     contour_interval_s: f64,
     plate_from_sensor: &Rotation3<f64>,
 ) -> Result<Cue, String> {
+    check_window(flight, params, dt_s, contour_interval_s)?;
     type Broken = Option<(String, f64, f64)>;
     let check = |gain: f64| -> Result<(Profile, Vec<CueSample>, Broken), String> {
         let (profile, samples) = washout(
@@ -522,4 +523,37 @@ pub fn cue(
         scale: ok,
         bound_by: bound,
     })
+}
+
+/// Refuses a window the flight does not cover, or one too short to play: at least one
+/// of the card's intervals and [`profile::MIN_SAMPLES`] samples of rig time.
+fn check_window(
+    flight: &Flight,
+    params: &Params,
+    dt_s: f64,
+    contour_interval_s: f64,
+) -> Result<(), String> {
+    let (first, last) = (
+        flight.time_s[0],
+        *flight.time_s.last().expect("at least two rows"),
+    );
+    let Some([start, end]) = params.window_s else {
+        return Ok(());
+    };
+    if start < first || end > last {
+        return Err(format!(
+            "cueing.window_s = [{start}, {end}]: expected a window inside the flight, which runs from {first} s to {last} s"
+        ));
+    }
+    let rig_s = (end - start) * params.time_scale;
+    let shortest_s = contour_interval_s.max((profile::MIN_SAMPLES - 1) as f64 * dt_s);
+    if rig_s < shortest_s {
+        return Err(format!(
+            "cueing.window_s = [{start}, {end}]: {:.3} ms of rig time (at time_scale {}); expected at least {:.3} ms, one of the card's intervals",
+            rig_s * 1e3,
+            params.time_scale,
+            shortest_s * 1e3
+        ));
+    }
+    Ok(())
 }
