@@ -88,3 +88,41 @@ pub fn suggest(message: String) -> String {
         _ => message,
     }
 }
+
+/// Deserialises exactly `N` numbers, for `#[serde(deserialize_with = "config::numbers")]`:
+/// serde's fixed arrays take the first `N` of a longer TOML array and drop the rest,
+/// so `[1, 2, 3, 4]` where three belong was accepted silently.
+pub fn numbers<'de, D, const N: usize>(d: D) -> Result<[f64; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    exactly(<Vec<f64> as serde::Deserialize>::deserialize(d)?)
+}
+
+/// [`numbers`] for an optional key (with `#[serde(default)]`).
+pub fn maybe_numbers<'de, D, const N: usize>(d: D) -> Result<Option<[f64; N]>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    exactly(<Vec<f64> as serde::Deserialize>::deserialize(d)?).map(Some)
+}
+
+/// Deserialises exactly `N` rows of exactly `N` numbers.
+pub fn square<'de, D, const N: usize>(d: D) -> Result<[[f64; N]; N], D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    let rows = <Vec<Vec<f64>> as serde::Deserialize>::deserialize(d)?;
+    let rows: Vec<[f64; N]> = rows
+        .into_iter()
+        .map(exactly)
+        .collect::<Result<_, D::Error>>()?;
+    rows.try_into().map_err(|rows: Vec<[f64; N]>| {
+        serde::de::Error::invalid_length(rows.len(), &format!("{N} rows of {N} numbers").as_str())
+    })
+}
+
+fn exactly<E: serde::de::Error, const N: usize>(v: Vec<f64>) -> Result<[f64; N], E> {
+    v.try_into()
+        .map_err(|v: Vec<f64>| E::invalid_length(v.len(), &format!("{N} numbers").as_str()))
+}

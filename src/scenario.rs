@@ -218,6 +218,9 @@ impl Scenario {
                 },
             })?),
         };
+        if let Some(spec) = &sensor {
+            check_daq_rate(spec, &simulation).map_err(|e| ScenarioError::invalid(path, e))?;
+        }
         let output_dir = raw
             .simulation
             .output_dir()
@@ -270,4 +273,21 @@ fn check_contour_timing(
         ));
     }
     Ok(())
+}
+
+/// The DAQ reads the physics every k-th step: its rate must divide the physics rate.
+fn check_daq_rate(spec: &ImuSpec, simulation: &SimOptions) -> Result<(), Invalid> {
+    let steps = 1.0 / (spec.daq.sample_rate_hz * simulation.dt_s);
+    if steps.round() >= 1.0 && (steps - steps.round()).abs() <= 1e-9 * steps {
+        return Ok(());
+    }
+    Err(Invalid::new(
+        "sensor.daq.sample_rate_hz",
+        spec.daq.sample_rate_hz.to_string(),
+        format!(
+            "a rate that divides the physics rate, {} Hz (simulation.dt_ms = {}), so that the DAQ reads every k-th step",
+            1.0 / simulation.dt_s,
+            simulation.dt_s * 1e3
+        ),
+    ))
 }

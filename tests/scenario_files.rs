@@ -212,3 +212,54 @@ fn expressions_take_numbers_as_users_type_them() {
         "{err}"
     );
 }
+
+/// Inputs that ran silently (issue #15): an array longer than its key takes, a servo
+/// without stiffness, a DAQ rate the physics step cannot deliver. Each is refused
+/// naming the key, the value and what was expected.
+#[test]
+fn what_would_run_silently_wrong_is_refused() {
+    let sensor = "[sensor]\npreset = \"../assets/sensors/ar10.toml\"\n";
+    let path = common::repo_path("scenarios/silent.toml");
+    let refuse_here = |text: String| {
+        Scenario::parse(&text, &path)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    let err = refuse_here(format!("{MINIMAL}{sensor}position_mm = [80, 50, 30, 4]\n"));
+    assert!(
+        err.contains("line 7") && err.contains("invalid length 4, expected 3 numbers"),
+        "{err}"
+    );
+    let err = refuse_here(format!(
+        "{MINIMAL}[profile.initial]\nattitude_deg = [1, 2]\n"
+    ));
+    assert!(
+        err.contains("invalid length 2, expected 3 numbers"),
+        "{err}"
+    );
+    let err = refuse_here(format!("{MINIMAL}[cueing]\nwindow_s = [0.5, 3.0, 4.0]\n"));
+    assert!(
+        err.contains("invalid length 3, expected 2 numbers"),
+        "{err}"
+    );
+    let err = refuse_here(format!(
+        "{MINIMAL}[controller.servo]\nrevolute_kd_nm_s_rad = 0\n"
+    ));
+    assert!(
+        err.ends_with("controller.servo.revolute_kd_nm_s_rad = 0: expected a finite number > 0"),
+        "{err}"
+    );
+    let err = refuse_here(format!(
+        "{MINIMAL}{sensor}[sensor.daq]\nsample_rate_hz = 300.0\n"
+    ));
+    assert!(
+        err.ends_with(
+            "sensor.daq.sample_rate_hz = 300: expected a rate that divides the physics rate, 1000 Hz (simulation.dt_ms = 1), so that the DAQ reads every k-th step"
+        ),
+        "{err}"
+    );
+    // A rate that divides it is fine.
+    let ok = format!("{MINIMAL}{sensor}[sensor.daq]\nsample_rate_hz = 500.0\n");
+    assert!(Scenario::parse(&ok, &path).is_ok());
+}

@@ -78,11 +78,16 @@ pub struct Params {
 #[serde(deny_unknown_fields)]
 pub struct ParamsToml {
     preset: Option<String>,
+    #[serde(default, deserialize_with = "config::maybe_numbers")]
     window_s: Option<[f64; 2]>,
     time_scale: Option<f64>,
+    #[serde(default, deserialize_with = "config::maybe_numbers")]
     specific_force_scale: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "config::maybe_numbers")]
     specific_force_limit_m_s2: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "config::maybe_numbers")]
     rate_scale: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "config::maybe_numbers")]
     rate_limit_deg_s: Option<[f64; 3]>,
     translational_hp_hz: Option<f64>,
     translational_damping: Option<f64>,

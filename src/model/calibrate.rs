@@ -168,6 +168,7 @@ struct CaseToml {
     name: String,
     figure: String,
     /// [ΔPx ΔPy ΔPz (mm), Δroll Δpitch Δyaw (deg)].
+    #[serde(deserialize_with = "crate::config::numbers")]
     pose_change_mm_deg: [f64; 6],
     leg_length_change_mm: [String; 3],
     theta_change_deg: [String; 3],

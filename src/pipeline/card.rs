@@ -121,12 +121,13 @@ impl ControllerToml {
         })
     }
 
-    /// The servo gains: each ≥ 0, [`ServoGains::default`] where not given.
+    /// The servo gains: each > 0 (a servo without stiffness or damping does not hold
+    /// the rig), [`ServoGains::default`] where not given.
     pub fn servo_gains(&self) -> Result<ServoGains, Invalid> {
         let d = ServoGains::default();
         let s = &self.servo;
         let gain = |key: &str, v: Option<f64>, default: f64| {
-            v.map_or(Ok(default), |v| config::non_negative(key, v))
+            v.map_or(Ok(default), |v| config::positive(key, v))
                 .map_err(|e| e.under("servo"))
         };
         Ok(ServoGains {

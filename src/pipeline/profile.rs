@@ -97,11 +97,11 @@ struct AnglesToml {
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct InitialToml {
-    #[serde(default)]
+    #[serde(default, deserialize_with = "config::numbers")]
     position_mm: [f64; 3],
-    #[serde(default)]
+    #[serde(default, deserialize_with = "config::numbers")]
     attitude_deg: [f64; 3],
-    #[serde(default)]
+    #[serde(default, deserialize_with = "config::numbers")]
     velocity_mm_s: [f64; 3],
 }
 

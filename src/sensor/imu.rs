@@ -46,9 +46,9 @@ use crate::units::{M_PER_MM, STANDARD_GRAVITY};
 pub struct SensorToml {
     /// The sensor preset, relative to the scenario file.
     preset: String,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "config::numbers")]
     position_mm: [f64; 3],
-    #[serde(default)]
+    #[serde(default, deserialize_with = "config::numbers")]
     rotation_deg: [f64; 3],
     supply_v: Option<toml::Value>,
     accelerometer: Option<toml::Table>,
@@ -209,8 +209,11 @@ struct PresetToml {
 struct AccelToml {
     range_g: f64,
     bandwidth_hz: f64,
+    #[serde(deserialize_with = "config::numbers")]
     scale_factor_error: [f64; 3],
+    #[serde(deserialize_with = "config::numbers")]
     bias_mg: [f64; 3],
+    #[serde(deserialize_with = "config::square")]
     cross_axis: [[f64; 3]; 3],
     noise_density_ug_rthz: f64,
     bias_instability_mg: f64,
@@ -224,8 +227,11 @@ struct AccelToml {
 struct GyroToml {
     range_deg_s: f64,
     bandwidth_hz: f64,
+    #[serde(deserialize_with = "config::numbers")]
     scale_factor_error: [f64; 3],
+    #[serde(deserialize_with = "config::numbers")]
     bias_deg_s: [f64; 3],
+    #[serde(deserialize_with = "config::square")]
     cross_axis: [[f64; 3]; 3],
     noise_density_deg_s_rthz: f64,
     bias_instability_deg_s: f64,
