@@ -168,3 +168,34 @@ fn an_unreadable_file_is_refused_naming_it() {
         "{err}"
     );
 }
+
+/// A misspelt extension element was skipped silently (issue #15); it is refused with
+/// its line and the element it most likely meant.
+#[test]
+fn a_misspelt_extension_element_is_refused_with_a_suggestion() {
+    let text = sp100d_text().replacen(
+        "<twin:ball_constraint name=\"leg3_ball\">",
+        "<twin:ball_constrant name=\"leg3_ball\">",
+        1,
+    );
+    // Close the misspelt element with its own name.
+    let open = text.find("<twin:ball_constrant").unwrap();
+    let close = open + text[open..].find("</twin:ball_constraint>").unwrap();
+    let text = format!(
+        "{}</twin:ball_constrant>{}",
+        &text[..close],
+        &text[close + "</twin:ball_constraint>".len()..]
+    );
+    let line = text[..open].lines().count() as u32;
+    let err = refuse(&text);
+    assert!(
+        err.starts_with(&format!(
+            "bad.urdf:{line}: twin:ball_constrant: is not an element of the twin extension"
+        )),
+        "{err}"
+    );
+    assert!(
+        err.ends_with("did you mean <twin:ball_constraint>?"),
+        "{err}"
+    );
+}

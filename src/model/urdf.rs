@@ -495,6 +495,7 @@ fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelError> {
         source_name: source_name.to_string(),
         message: e.to_string(),
     })?;
+    check_extension_elements(&src)?;
     let (links, joints) = read_tree(&src, &robot)?;
     let home = Home::of(&links, &joints);
     let leg_trees = leg_trees(&src, &links, &home)?;
@@ -520,6 +521,37 @@ fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelError> {
         legs,
         geometry,
     })
+}
+
+/// The elements of `twin`'s extension: the closure, its two bodies, the clearance.
+const TWIN_ELEMENTS: [&str; 4] = ["ball_constraint", "body_a", "body_b", "interference"];
+
+/// Refuses an element in `twin`'s namespace that the loader does not read (a misspelt
+/// `<twin:ball_constrant>` was skipped silently, and the leg left open), naming its
+/// line and the element it most likely meant.
+fn check_extension_elements(src: &Source) -> Result<(), ModelError> {
+    for node in src.doc.descendants().filter(|n| n.is_element()) {
+        if node.tag_name().namespace() != Some(TWIN_URDF_NS) {
+            continue;
+        }
+        let name = node.tag_name().name();
+        if TWIN_ELEMENTS.contains(&name) {
+            continue;
+        }
+        let closest = TWIN_ELEMENTS
+            .iter()
+            .min_by_key(|known| strsim::damerau_levenshtein(name, known))
+            .expect("known elements");
+        return Err(src.invalid_at(
+            node,
+            format!("twin:{name}"),
+            format!(
+                "is not an element of the twin extension ({TWIN_URDF_NS}); expected one of {}; did you mean <twin:{closest}>?",
+                TWIN_ELEMENTS.map(|e| format!("<twin:{e}>")).join(", ")
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The links and joints of the URDF, each name once, ordered parents before children.
