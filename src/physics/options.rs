@@ -14,7 +14,7 @@ pub struct SimOptions {
     /// Gravity along Z (m/s²) (default −9.81).
     pub gravity_m_s2: f64,
     /// rapier solver iterations, i.e. substeps, per step (default 1). Each costs about
-    /// 20 µs (the multibody's dynamics are rebuilt per substep). Against a converged
+    /// 20 µs (the multibodies' dynamics are rebuilt per substep). Against a converged
     /// MuJoCo reference of the mixed six-axis test (`tests/physics_reference.rs`), one
     /// substep puts the encoders and the plate within 0.12 % of their signal and the
     /// gyros within 0.06 %, with no delay; two halve the encoders' error (0.06 %) but
