@@ -173,6 +173,13 @@ fn run(cli: Cli) -> Result<bool> {
 }
 
 fn main() -> ExitCode {
+    // A reader that closes the pipe (`twin sim … | head -1`) ends `twin` as it ends any
+    // Unix tool, by SIGPIPE, instead of a panic in `println!` (Rust ignores SIGPIPE).
+    #[cfg(unix)]
+    // SAFETY: restoring the default action of one signal before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     match run(Cli::parse()) {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::FAILURE,

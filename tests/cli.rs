@@ -467,3 +467,32 @@ fn rehearse_refuses_a_bad_flight_naming_the_line() {
     );
     assert!(!dir.join("report.json").exists(), "nothing is written");
 }
+
+/// A reader that closes the pipe early (`twin ik … | head -1`) ends `twin` quietly, by
+/// SIGPIPE as any Unix tool, not with a panic in `println!` (issue #15: no panic on
+/// any input).
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_twin_without_a_panic() {
+    use std::io::Read;
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_twin"))
+        .args(["ik", "--pose", "100,0,0,0,0,0"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the twin binary runs");
+    drop(child.stdout.take());
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(status.signal(), Some(libc::SIGPIPE), "{status:?}: {err}");
+}
