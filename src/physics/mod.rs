@@ -225,18 +225,18 @@ impl SimRig {
         )
     }
 
-    /// The plate's pose, centre of mass and angular velocity now (accelerations zero:
-    /// [`SimRig::step`] fills them in). The centre of mass is taken from the pose:
-    /// rapier refreshes a multibody link's world mass properties only after the
-    /// non-final substeps.
-    fn plate_motion(&self) -> PlateMotion {
+    /// The plate's pose and centre of mass now, with `angvel_rad_s` (world axes), the
+    /// accelerations zero ([`SimRig::step`] fills them in). The centre of mass is taken
+    /// from the pose: rapier refreshes a multibody link's world mass properties only
+    /// after the non-final substeps.
+    fn plate_motion(&self, angvel_rad_s: Vector3<f64>) -> PlateMotion {
         let rb = &self.world.bodies[self.plate];
         let world_from_plate = pose_to_na(rb.position());
         PlateMotion {
             com_m: (world_from_plate * nalgebra::Point3::from(to_na(rb.local_center_of_mass())))
                 .coords,
             com_accel_m_s2: Vector3::zeros(),
-            angvel_rad_s: self.plate_velocity().1,
+            angvel_rad_s,
             ang_accel_rad_s2: Vector3::zeros(),
             world_from_plate,
         }
@@ -327,6 +327,7 @@ impl SimRig {
         };
         let gains = self.options.gains;
         let dt = self.options.dt_s;
+        let before = self.plate_velocity();
         let mut report = StepReport {
             position: [0.0; 6],
             velocity: [0.0; 6],
@@ -334,9 +335,8 @@ impl SimRig {
             effort_saturated: [false; 6],
             velocity_saturated: [false; 6],
             closure_gap_m: [0.0; 2],
-            plate: self.plate_motion(),
+            plate: self.plate_motion(before.1),
         };
-        let before = self.plate_velocity();
         for (_, rb) in self.world.bodies.iter_mut() {
             rb.reset_forces(false);
             rb.reset_torques(false);
@@ -395,7 +395,6 @@ impl SimRig {
         }
         report.closure_gap_m = self.closure_gaps();
         let after = self.plate_velocity();
-        report.plate = self.plate_motion();
         // rapier's substeps are symplectic Euler: a velocity it reports is the mean
         // over the substep that ended, that of h/2 before its end. So the step's mean
         // acceleration, from two such velocities, is that of dt/2 + h/2 before the
@@ -409,9 +408,11 @@ impl SimRig {
             None => mean,
         };
         self.last_mean_accel = Some(mean);
-        report.plate.com_accel_m_s2 = linear;
-        report.plate.ang_accel_rad_s2 = angular;
-        report.plate.angvel_rad_s = after.1 + 0.5 * h * angular;
+        report.plate = PlateMotion {
+            com_accel_m_s2: linear,
+            ang_accel_rad_s2: angular,
+            ..self.plate_motion(after.1 + 0.5 * h * angular)
+        };
         for (c, a) in self.actuators.iter().enumerate() {
             for (what, value) in [
                 ("encoder position", report.position[c]),
