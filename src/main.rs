@@ -99,6 +99,11 @@ enum Command {
     Rehearse {
         /// Flight file: an OpenRocket CSV export, a RocketPy export or a plain CSV.
         flight: PathBuf,
+        /// A plain CSV's axis along the rocket, toward the nose: x, y or z, signed
+        /// (-z) for a sensor mounted the other way round; its pad reading must show 1 g
+        /// on it.
+        #[arg(long, default_value = "x", allow_hyphen_values = true)]
+        rocket_axis: twin::flight::RocketAxis,
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
@@ -152,11 +157,12 @@ fn run(cli: Cli) -> Result<bool> {
         } => cli::scenario::scenario_cmd(&model, &scenario, out, plots, rrd, spawn, convergence),
         Command::Rehearse {
             flight,
+            rocket_axis,
             out,
             scenario,
             plots,
             rrd,
-        } => cli::rehearse::rehearse_cmd(&model, &flight, &out, &scenario, plots, rrd),
+        } => cli::rehearse::rehearse_cmd(&model, &flight, rocket_axis, &out, &scenario, plots, rrd),
         Command::Regress {
             json,
             ch3_model,
@@ -180,6 +186,13 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // Ctrl-C (or a scheduler's SIGTERM) ends a run without a trace: its staging folder
+    // and partial files are removed, the previous results stay as they were.
+    let _ = ctrlc::set_handler(|| {
+        twin::output::run_dir::abandon_all();
+        eprintln!("interrupted: nothing written; previous results are unchanged");
+        std::process::exit(130);
+    });
     match run(Cli::parse()) {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::FAILURE,

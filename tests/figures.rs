@@ -135,8 +135,10 @@ fn regress_plots_draw_chapters_2_and_3() {
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "report.json")
         .collect();
     names.sort();
+    // The figures, and report.json (the regression rows and the folder's file list).
     assert_eq!(names.len(), 2 + 6 + 16, "{names:?}");
     assert!(names.contains(&"fig2_5b_case1.png".to_string()));
     assert!(names.contains(&"fig2_5i_case3_theta3.png".to_string()));

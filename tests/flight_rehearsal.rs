@@ -116,7 +116,7 @@ fn plain_flight(rows: &[(f64, [f64; 6])]) -> Flight {
             v[0], v[1], v[2], v[3], v[4], v[5]
         );
     }
-    Flight::parse(&text, "test.csv").unwrap()
+    Flight::parse(&text, "test.csv", Default::default()).unwrap()
 }
 
 /// A sustained sideways specific force (rocket y, the plate's x) is held by tilting the
@@ -188,7 +188,7 @@ fn an_openrocket_file_in_any_units_parses_to_the_same_si_values() {
                 row.6 / angle.1
             );
         }
-        Flight::parse(&text, "flight.csv").unwrap()
+        Flight::parse(&text, "flight.csv", Default::default()).unwrap()
     };
     let deg = PI / 180.0;
     let reference = write(("m/s²", 1.0), ("°/s", 1.0), ("°", 1.0));
@@ -227,8 +227,8 @@ fn bad_flight_files_name_the_file_the_line_and_the_column() {
     let header = "# Time (s),Vertical acceleration (m/s²),Lateral acceleration (m/s²),Roll rate (°/s),Pitch rate (°/s),Yaw rate (°/s),Vertical orientation (zenith) (°)\n";
     let cases = [
         (
-            format!("{header}0,0,0,0,0,0,90\n1,0,0,NaN,0,0,90\n"),
-            "f.csv:3: column `Roll rate`: `NaN` is not a finite number",
+            format!("{header}0,0,0,0,0,0,90\n1,0,0,fast,0,0,90\n"),
+            "f.csv:3: column `Roll rate`: `fast` is not a number",
         ),
         (
             format!("{header}0,0,0,0,0,0,90\n0,0,0,0,0,0,90\n"),
@@ -244,7 +244,7 @@ fn bad_flight_files_name_the_file_the_line_and_the_column() {
         ),
     ];
     for (text, want) in cases {
-        let err = Flight::parse(&text, "f.csv").unwrap_err().to_string();
+        let err = Flight::parse(&text, "f.csv", Default::default()).unwrap_err().to_string();
         assert!(err.starts_with(want), "got  {err}\nwant {want}");
     }
 }
@@ -256,7 +256,7 @@ fn a_rocketpy_export_reads_the_body_frame_specific_force() {
     let text = "# Time (s), Ax (m/s²), Ay (m/s²), Az (m/s²), ω1 (rad/s), ω2 (rad/s), ω3 (rad/s), e0, e1, e2, e3\n\
                 0.000000,0.000000,0.000000,0.000000,0.000000,0.000000,0.000000,1.000000,0.000000,0.000000,0.000000,7.0\n\
                 1.000000,0.000000,0.000000,100.000000,0.100000,0.200000,3.000000,1.000000,0.000000,0.000000,0.000000,7.0\n";
-    let f = Flight::parse(text, "rocketpy.csv").unwrap();
+    let f = Flight::parse(text, "rocketpy.csv", Default::default()).unwrap();
     assert_eq!(f.format, Format::RocketPy);
     // Upright (identity attitude): the axial specific force is a_z + g; ω3 is the roll.
     assert!(
@@ -278,10 +278,11 @@ proptest! {
     ) {
         let g = STANDARD_GRAVITY;
         let step = 0.3;
-        let rows: Vec<(f64, [f64; 6])> = knots
-            .iter()
-            .enumerate()
-            .map(|(k, v)| (k as f64 * step, [g * (1.0 + v.0), g * v.1, g * v.2, v.3.to_radians(), v.4.to_radians(), v.5.to_radians()]))
+        // On the pad first (a plain flight must show its 1 g there), then the knots.
+        let rows: Vec<(f64, [f64; 6])> = std::iter::once((0.0, [g, 0.0, 0.0, 0.0, 0.0, 0.0]))
+            .chain(knots.iter().enumerate().map(|(k, v)| {
+                ((k + 1) as f64 * step, [g * (1.0 + v.0), g * v.1, g * v.2, v.3.to_radians(), v.4.to_radians(), v.5.to_radians()])
+            }))
             .collect();
         let flight = plain_flight(&rows);
         let model = common::sp100d();

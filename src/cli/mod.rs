@@ -1,7 +1,7 @@
 //! The `twin` commands, one file per group; `main.rs` parses the command line and
 //! dispatches here. What several commands share is below: the six-number flags, the
-//! model, the pipeline's stages 1–3 with the refusal of an unsafe plan, and atomic
-//! writes.
+//! model, the pipeline's stages 1–3 with the refusal of an unsafe plan, and figures
+//! drawn into a run's folder.
 
 pub mod kinematics;
 pub mod pipeline;
@@ -14,6 +14,8 @@ use std::path::Path;
 use anyhow::{Context, Result, bail};
 
 use twin::model::RigModel;
+use twin::output::plots::Figure;
+use twin::output::run_dir::RunDir;
 use twin::pipeline::profile::{self, Trajectory};
 use twin::pipeline::setpoints::{self, Plan};
 use twin::scenario::Scenario;
@@ -73,11 +75,14 @@ pub fn refuse_unsafe(path: &Path, what: &str, plan: &Plan) -> Result<()> {
     Ok(())
 }
 
-/// Writes `text` to `path` through a `.partial` file, so a failure leaves nothing half-written.
-pub fn write_atomically(path: &Path, text: &str) -> Result<()> {
-    let partial = path.with_extension("partial");
-    std::fs::write(&partial, text)
-        .with_context(|| format!("cannot write {}", partial.display()))?;
-    std::fs::rename(&partial, path)
-        .with_context(|| format!("cannot move {} to {}", partial.display(), path.display()))
+/// Draws `figures` into the run's folder and lists them; says so on `out`.
+pub fn write_figures(run: &mut RunDir, figures: &[Figure], mut out: impl std::io::Write) -> Result<()> {
+    let written = twin::output::plots::render_all(figures, run.path())?;
+    for path in &written {
+        if let Some(name) = path.file_name() {
+            run.add(name.to_string_lossy());
+        }
+    }
+    writeln!(out, "{} figures in {}", written.len(), run.target().display())?;
+    Ok(())
 }

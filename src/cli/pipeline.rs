@@ -86,16 +86,15 @@ pub fn export_cmd(model: &RigModel, path: &Path, out: &Path) -> Result<()> {
     let (_, _, plan) = plan_scenario(model, path)?;
     refuse_unsafe(path, &format!("export {}", out.display()), &plan)?;
     // Write beside the target and rename, so that a failure leaves no half-written table.
-    let partial = out.with_extension("csv.partial");
-    let file = std::fs::File::create(&partial)
-        .with_context(|| format!("cannot create {}", partial.display()))?;
-    let written = plan.setpoints.write_csv(std::io::BufWriter::new(file));
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&partial);
-        return Err(e).with_context(|| format!("cannot write {}", out.display()));
-    }
-    std::fs::rename(&partial, out)
-        .with_context(|| format!("cannot move {} to {}", partial.display(), out.display()))?;
+    let partial = twin::output::run_dir::Partial::new(out);
+    let file = std::fs::File::create(partial.path())
+        .with_context(|| format!("cannot create {}", partial.path().display()))?;
+    plan.setpoints
+        .write_csv(std::io::BufWriter::new(file))
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    partial
+        .commit()
+        .with_context(|| format!("cannot move the table to {}", out.display()))?;
     println!(
         "wrote {} set-points every {} ms to {}",
         plan.setpoints.points.len(),

@@ -5,6 +5,7 @@ use std::path::Path;
 use anyhow::Result;
 
 use twin::model::RigModel;
+use twin::output::run_dir::RunDir;
 use twin::study::regress;
 
 pub fn regress_cmd(
@@ -16,16 +17,23 @@ pub fn regress_cmd(
 ) -> Result<bool> {
     let mut rows = regress::chapter2(model)?;
     rows.extend(regress::chapter3(ch3_model)?);
-    if let Some(dir) = plots {
+    let mut run = plots.map(RunDir::begin).transpose()?;
+    if let Some(run) = &mut run {
         let mut figures = twin::output::plots::chapter2_figures(model);
         figures.extend(twin::output::plots::chapter3_figures(
             &regress::chapter3_cases(ch3_model)?,
         ));
-        let written = twin::output::plots::render_all(&figures, dir)?;
-        eprintln!("{} figures in {}", written.len(), dir.display());
+        super::write_figures(run, &figures, std::io::stderr())?;
     }
     rows.extend(regress::chapter6_single_axis(model, scenarios).map_err(anyhow::Error::msg)?);
     rows.extend(regress::chapter6_mixed(model, scenarios).map_err(anyhow::Error::msg)?);
+    if let Some(run) = run {
+        run.finish(serde_json::json!({
+            "command": "regress",
+            "twin_version": env!("CARGO_PKG_VERSION"),
+            "rows": rows,
+        }))?;
+    }
     if as_json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {

@@ -4,23 +4,26 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
-use super::write_atomically;
+use super::write_figures;
 use twin::model::RigModel;
 use twin::output::report;
+use twin::output::run_dir::RunDir;
 use twin::scenario::Scenario;
 use twin::study;
 
 pub fn rehearse_cmd(
     model: &RigModel,
     flight_path: &Path,
+    rocket_axis: twin::flight::RocketAxis,
     dir: &Path,
     base_path: &Path,
     plots: bool,
     rrd: Option<PathBuf>,
 ) -> Result<bool> {
     use twin::study::rehearse;
-    let flight = twin::flight::Flight::load(flight_path)?;
+    let flight = twin::flight::Flight::load(flight_path, rocket_axis)?;
     let base = Scenario::load(base_path)?;
+    let mut run = RunDir::begin(dir)?;
     let frames = if rrd.is_some() {
         twin::output::recording::FRAMES_PER_S
     } else {
@@ -35,20 +38,16 @@ pub fn rehearse_cmd(
                 base_path.display()
             )
         })?;
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    write_atomically(&dir.join("imu.csv"), &report::imu_csv(&r.study))?;
-    write_atomically(&dir.join("expected.csv"), &report::expected_csv(&r.study))?;
-    write_atomically(&dir.join("flight.csv"), &report::flight_csv(&r))?;
-    write_atomically(&dir.join("cue.csv"), &report::cue_csv(&r))?;
-    let json = report::rehearsal_json(&r, &base);
-    write_atomically(
-        &dir.join("report.json"),
-        &serde_json::to_string_pretty(&json)?,
-    )?;
+    run.write("imu.csv", &report::imu_csv(&r.study))?;
+    run.write("expected.csv", &report::expected_csv(&r.study))?;
+    run.write("flight.csv", &report::flight_csv(&r))?;
+    run.write("cue.csv", &report::cue_csv(&r))?;
     if plots {
-        let figures = twin::output::plots::rehearsal_figures(&r);
-        let written = twin::output::plots::render_all(&figures, dir)?;
-        println!("{} figures in {}", written.len(), dir.display());
+        write_figures(
+            &mut run,
+            &twin::output::plots::rehearsal_figures(&r),
+            std::io::stdout(),
+        )?;
     }
     if let Some(file) = &rrd {
         let reference = twin::output::recording::Reference {
@@ -62,9 +61,12 @@ pub fn rehearse_cmd(
                 .collect(),
             report_markdown: r.markdown(),
         };
-        twin::output::recording::write(file, model, &r.scenario, &r.study, Some(&reference))?;
+        let staged = run.locate(file);
+        twin::output::recording::write(&staged, model, &r.scenario, &r.study, Some(&reference))?;
         println!("recording {}", file.display());
     }
+    let dir = run.finish(report::rehearsal_json(&r, &base))?;
+    let dir = dir.as_path();
     println!(
         "rehearsal of {} ({:?}, {} events) in {}: window {:.2} s of rig time, cue scaled by {:.3}",
         r.flight.source,

@@ -5,9 +5,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
-use super::write_atomically;
+use super::write_figures;
 use twin::model::RigModel;
 use twin::output::report;
+use twin::output::run_dir::RunDir;
 use twin::scenario::Scenario;
 use twin::study;
 
@@ -23,6 +24,10 @@ pub fn scenario_cmd(
     let scenario = Scenario::load(path)?;
     let dir = out.unwrap_or_else(|| scenario.output_dir.clone());
     let rrd = rrd.or_else(|| spawn.then(|| dir.join("recording.rrd")));
+    if scenario.sensor.is_none() {
+        bail!("{}: {}", path.display(), study::StudyError::NoSensor);
+    }
+    let mut run = RunDir::begin(&dir)?;
     let options = study::Options {
         frames_per_s: if rrd.is_some() {
             twin::output::recording::FRAMES_PER_S
@@ -34,29 +39,24 @@ pub fn scenario_cmd(
     };
     let study =
         study::run(model, &scenario, 10.0, options).with_context(|| path.display().to_string())?;
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    write_atomically(&dir.join("imu.csv"), &report::imu_csv(&study))?;
-    write_atomically(&dir.join("expected.csv"), &report::expected_csv(&study))?;
-    let json = report::json(&study, &scenario);
-    write_atomically(
-        &dir.join("report.json"),
-        &serde_json::to_string_pretty(&json)?,
-    )?;
+    run.write("imu.csv", &report::imu_csv(&study))?;
+    run.write("expected.csv", &report::expected_csv(&study))?;
     if plots {
         let figures = twin::output::plots::study_figures(model, &scenario, &study);
-        let written = twin::output::plots::render_all(&figures, &dir)?;
-        println!("{} figures in {}", written.len(), dir.display());
+        write_figures(&mut run, &figures, std::io::stdout())?;
     }
     if let Some(file) = &rrd {
         let started = std::time::Instant::now();
-        twin::output::recording::write(file, model, &scenario, &study, None)?;
+        let staged = run.locate(file);
+        twin::output::recording::write(&staged, model, &scenario, &study, None)?;
         println!(
             "recording {} ({:.1} MB, {:.2} s)",
             file.display(),
-            std::fs::metadata(file).map_or(0.0, |m| m.len() as f64 / 1e6),
+            std::fs::metadata(&staged).map_or(0.0, |m| m.len() as f64 / 1e6),
             started.elapsed().as_secs_f64()
         );
     }
+    let dir = run.finish(report::json(&study, &scenario))?;
     println!(
         "scenario `{}` (seed {}): {} DAQ samples in {}",
         scenario.name,

@@ -41,6 +41,9 @@ use crate::units::STANDARD_GRAVITY;
 pub struct Params {
     /// The flight time window played (s), start and end.
     pub window_s: Option<[f64; 2]>,
+    /// Whether rates the flight has no value for (OpenRocket's under a recovery device)
+    /// are played as zero; if not, a window that reaches them is refused.
+    pub zero_missing_rates: bool,
     /// Rig seconds per flight second (> 1 plays the flight slower).
     pub time_scale: f64,
     /// Scale of the specific force less 1 g, per plate axis.
@@ -80,6 +83,7 @@ pub struct ParamsToml {
     preset: Option<String>,
     #[serde(default, deserialize_with = "config::maybe_numbers")]
     window_s: Option<[f64; 2]>,
+    missing_rates: Option<String>,
     time_scale: Option<f64>,
     #[serde(default, deserialize_with = "config::maybe_numbers")]
     specific_force_scale: Option<[f64; 3]>,
@@ -110,6 +114,7 @@ impl Params {
     pub fn preset(name: &str) -> Option<Self> {
         let classical = Self {
             window_s: None,
+            zero_missing_rates: false,
             time_scale: 1.0,
             specific_force_scale: Vector3::new(0.1, 0.1, 0.1),
             specific_force_limit_m_s2: Vector3::new(3.0, 3.0, 3.0),
@@ -169,6 +174,13 @@ impl Params {
                 ));
             }
             p.window_s = Some(w);
+        }
+        if let Some(v) = &raw.missing_rates {
+            p.zero_missing_rates = match v.as_str() {
+                "refuse" => false,
+                "zero" => true,
+                _ => return Err(bad("missing_rates", format!("\"{v}\""), "\"refuse\" or \"zero\"")),
+            };
         }
         if let Some(v) = raw.time_scale {
             p.time_scale = positive("time_scale", v)?;
@@ -349,7 +361,10 @@ fn washout(
     for k in 0..n {
         let t = k as f64 * dt_s;
         let flight_t = start + t / params.time_scale;
-        let (f_body, w_body) = flight.at(flight_t);
+        let (f_body, mut w_body) = flight.at(flight_t);
+        if params.zero_missing_rates {
+            w_body.iter_mut().filter(|x| x.is_nan()).for_each(|x| *x = 0.0);
+        }
         let f = plate_from_sensor * rocket_to_plate(&f_body) - Vector3::new(0.0, 0.0, g);
         let w = plate_from_sensor * rocket_to_plate(&w_body);
         let mut sample = CueSample {
@@ -543,7 +558,7 @@ fn check_window(
         *flight.time_s.last().expect("at least two rows"),
     );
     let Some([start, end]) = params.window_s else {
-        return Ok(());
+        return flight.check_window(first, last, params.zero_missing_rates);
     };
     if start < first || end > last {
         return Err(format!(
@@ -560,5 +575,5 @@ fn check_window(
             shortest_s * 1e3
         ));
     }
-    Ok(())
+    flight.check_window(start, end, params.zero_missing_rates)
 }

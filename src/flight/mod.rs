@@ -3,10 +3,15 @@
 //! the rocket would read: specific force and angular rate in the rocket's body axes
 //! (x along the rocket's axis, toward the nose), SI units, plus the flight's events.
 //!
-//! All three are comma-separated tables whose columns are named `Name (unit)`:
-//! - OpenRocket: comment lines start with `#`; the header is itself a comment line
+//! All three are tables whose columns are named `Name (unit)`, their cells separated by
+//! `,`, `;`, a tab or spaces (the header's separator is the file's), with comment lines
+//! starting `#`, `%`, `//` or `;`, a UTF-8 byte-order mark or not, LF or CRLF:
+//! - OpenRocket: the header is the last comment line before the data
 //!   (`# Time (s),Altitude (m),…`); event lines (`# Event BURNOUT occurred at t=2.53
-//!   seconds`) are interleaved. Units are whatever the user chose. OpenRocket's
+//!   seconds`) are interleaved. OpenRocket writes `NaN` for what it does not compute
+//!   (the rates once a recovery device is out, the CP before the rod is cleared): only
+//!   the columns a rehearsal reads are checked, and only inside the window played
+//!   ([`Flight::check_window`]). Units are whatever the user chose. OpenRocket's
 //!   vertical acceleration a_v is the rocket's kinematic acceleration upward and its
 //!   lateral acceleration a_l the magnitude of the horizontal one (both world frame,
 //!   gravity not included: 0 on the pad); its "vertical orientation (zenith)" is the
@@ -22,12 +27,15 @@
 //!   the inertial accelerations and `e0`…`e3` the attitude quaternion (body to
 //!   inertial), `ω1`, `ω2`, `ω3` the body rates.
 //! - Plain: a header line `time (s),fx (m/s²),fy (…),fz (…),wx (rad/s),wy (…),wz (…)`
-//!   (any order) of body-frame specific force and rates.
+//!   (any order) of body-frame specific force and rates, x along the rocket unless the
+//!   reader declares another axis ([`RocketAxis`]: RocketPy and many flight computers
+//!   put z along it). The first [`PAD_S`] must read the pad's 1 g along that axis.
 //!
 //! Units are converted from the header: time s or ms; acceleration m/s², ft/s² or G;
-//! rates rad/s, °/s, r/s (revolutions per second) or rpm; angles ° or rad. Missing
-//! columns, unknown units, non-monotonic time and non-numbers are refused naming the
-//! file, the line and the column.
+//! rates rad/s, °/s, r/s (revolutions per second) or rpm; angles ° or rad; a decimal
+//! comma is read where the comma does not separate cells. Missing columns, unknown
+//! units, non-monotonic time and text that is no number in a column read are refused
+//! naming the file, the line and the column.
 
 pub mod cueing;
 
@@ -64,7 +72,67 @@ pub struct Flight {
     pub rate_rad_s: Vec<Vector3<f64>>,
     /// The flight's events, (name, time in s), in time order.
     pub events: Vec<(String, f64)>,
+    /// Where a column read has no value (NaN in the samples above), in time order.
+    pub gaps: Vec<Gap>,
 }
+
+/// The axis of a plain file's `fx, fy, fz` (and `wx, wy, wz`) that runs along the
+/// rocket, toward the nose: `x` (twin's own), `z` (RocketPy's and many flight
+/// computers'), with a sign where the sensor is mounted the other way round.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RocketAxis {
+    /// 0, 1, 2 for x, y, z.
+    pub index: usize,
+    /// +1 or −1.
+    pub sign: f64,
+}
+
+impl Default for RocketAxis {
+    fn default() -> Self {
+        Self {
+            index: 0,
+            sign: 1.0,
+        }
+    }
+}
+
+impl std::str::FromStr for RocketAxis {
+    type Err = String;
+    fn from_str(text: &str) -> Result<Self, String> {
+        let (sign, axis) = match text.trim().strip_prefix('-') {
+            Some(rest) => (-1.0, rest),
+            None => (1.0, text.trim().trim_start_matches('+')),
+        };
+        let index = ["x", "y", "z"]
+            .iter()
+            .position(|a| a.eq_ignore_ascii_case(axis))
+            .ok_or_else(|| format!("`{text}`: expected x, y or z, with a sign if need be (-z)"))?;
+        Ok(Self { index, sign })
+    }
+}
+
+impl std::fmt::Display for RocketAxis {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let sign = if self.sign < 0.0 { "-" } else { "+" };
+        write!(f, "{sign}{}", ["x", "y", "z"][self.index])
+    }
+}
+
+impl RocketAxis {
+    /// A file vector in twin's body axes: x the declared axis, y and z the next two
+    /// in cyclic order (the rocket is roll-symmetric, so which lateral axis comes first
+    /// only names them), two signs flipped for a negative axis so that the frame stays
+    /// right-handed.
+    pub fn to_body(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        let (i, j, k) = (self.index, (self.index + 1) % 3, (self.index + 2) % 3);
+        Vector3::new(self.sign * v[i], v[j], self.sign * v[k])
+    }
+}
+
+/// How long the pad reading of a plain file is averaged (s).
+pub const PAD_S: f64 = 0.5;
+/// How far the pad reading may be from 1 g, relative, to count as at rest.
+pub const PAD_TOLERANCE: f64 = 0.1;
 
 /// Why a flight file was refused.
 #[derive(Debug, thiserror::Error)]
@@ -150,23 +218,126 @@ fn split_header(cell: &str) -> (String, String) {
     }
 }
 
+/// How a flight file separates its cells.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Separator {
+    /// One character: `,`, `;` or a tab.
+    Char(char),
+    /// Runs of spaces; header cells end at their unit's `)`.
+    Spaces,
+}
+
+impl Separator {
+    /// The separator of a header line: a tab, `;` or `,` if it has one, else spaces.
+    fn of_header(header: &str) -> Self {
+        ['\t', ';', ',']
+            .into_iter()
+            .find(|&c| header.contains(c))
+            .map_or(Self::Spaces, Self::Char)
+    }
+
+    fn split<'a>(&self, line: &'a str) -> Vec<&'a str> {
+        match self {
+            Self::Char(c) => line.split(*c).map(str::trim).collect(),
+            Self::Spaces => line.split_whitespace().collect(),
+        }
+    }
+
+    /// Header cells `Name (unit)`; with spaces between cells a cell ends at a `)`
+    /// followed by a space and not by another `(` (`Vertical orientation (zenith) (°)`),
+    /// or at the line's end.
+    fn split_header(&self, line: &str) -> Vec<(String, String)> {
+        match self {
+            Self::Char(_) => self.split(line).into_iter().map(split_header).collect(),
+            Self::Spaces => {
+                let mut cells = Vec::new();
+                let mut rest = line.trim();
+                while !rest.is_empty() {
+                    let end = rest
+                        .match_indices(')')
+                        .map(|(i, _)| i + 1)
+                        .find(|&i| {
+                            let after = &rest[i..];
+                            after.is_empty()
+                                || (after.starts_with(char::is_whitespace)
+                                    && !after.trim_start().starts_with('('))
+                        })
+                        .unwrap_or(rest.len());
+                    cells.push(split_header(&rest[..end]));
+                    rest = rest[end..].trim_start();
+                }
+                cells
+            }
+        }
+    }
+}
+
+/// The comment prefixes OpenRocket's export offers (`#` by default) and RocketPy's `#`.
+const COMMENT_PREFIXES: [&str; 4] = ["#", "%", "//", ";"];
+
+/// The text after a comment prefix, if `line` is a comment.
+fn comment(line: &str) -> Option<&str> {
+    COMMENT_PREFIXES
+        .iter()
+        .find_map(|p| line.strip_prefix(p))
+        .map(str::trim)
+}
+
+/// A cell's number: non-finite cells (`NaN`, `Infinity`) are NaN, what the program did
+/// not compute; a decimal comma is read where `,` does not separate cells. `None` for
+/// text that is no number.
+fn number(cell: &str, separator: Separator) -> Option<f64> {
+    let parsed = cell.parse::<f64>().ok().or_else(|| {
+        (separator != Separator::Char(',') && cell.contains(','))
+            .then(|| cell.replace(',', ".").parse::<f64>().ok())
+            .flatten()
+    })?;
+    Some(if parsed.is_finite() { parsed } else { f64::NAN })
+}
+
+/// A row of a flight table: its line, its numbers (NaN where the file has a non-finite
+/// value) and the cells that are not numbers at all, by column.
+struct Row {
+    line: usize,
+    values: Vec<f64>,
+    bad: Vec<(usize, String)>,
+}
+
 /// The table in a flight file.
 struct Table {
     path: String,
     header_line: usize,
     columns: Vec<(String, String)>,
-    rows: Vec<(usize, Vec<f64>)>,
+    rows: Vec<Row>,
     events: Vec<(String, f64)>,
 }
 
+/// `Event NAME occurred at t=2.53 seconds` → (NAME, 2.53).
+fn event(text: &str) -> Option<Result<(String, f64), ()>> {
+    let rest = text.strip_prefix("Event ")?;
+    let name = rest.split_whitespace().next().unwrap_or("").to_string();
+    let time = rest
+        .split("t=")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .and_then(|s| s.parse::<f64>().ok());
+    Some(time.map(|t| (name, t)).ok_or(()))
+}
+
 impl Table {
+    /// Reads the table: comment lines (any of [`COMMENT_PREFIXES`]) with OpenRocket's
+    /// events among them; the header is the last comment line before the first data line
+    /// (OpenRocket, RocketPy) or the first line that is not a comment (plain); the
+    /// separator is the header's. A UTF-8 byte-order mark and CRLF line ends are read.
     fn parse(text: &str, path: &str) -> Result<Self, FlightError> {
         let at = |line: usize, message: String| FlightError::At {
             path: path.to_string(),
             line,
             message,
         };
-        let mut header: Option<(usize, Vec<(String, String)>)> = None;
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let mut last_comment: Option<(usize, &str)> = None;
+        let mut header: Option<(usize, Separator, Vec<(String, String)>)> = None;
         let mut rows = Vec::new();
         let mut events = Vec::new();
         for (k, raw) in text.lines().enumerate() {
@@ -175,51 +346,44 @@ impl Table {
             if trimmed.is_empty() {
                 continue;
             }
-            if let Some(comment) = trimmed.strip_prefix('#') {
-                let comment = comment.trim();
-                if let Some(rest) = comment.strip_prefix("Event ") {
-                    // `Event NAME occurred at t=2.53 seconds`
-                    let name = rest.split_whitespace().next().unwrap_or("").to_string();
-                    let time = rest
-                        .split("t=")
-                        .nth(1)
-                        .and_then(|s| s.split_whitespace().next())
-                        .and_then(|s| s.parse::<f64>().ok())
-                        .ok_or_else(|| at(line, format!("event line `{trimmed}`: expected `Event NAME occurred at t=T seconds`")))?;
-                    events.push((name, time));
-                } else if header.is_none() && comment.contains(',') && comment.contains('(') {
-                    let cells = comment.split(',').map(split_header).collect();
-                    header = Some((line, cells));
+            if let Some(comment) = comment(trimmed) {
+                match event(comment) {
+                    Some(Ok(e)) => events.push(e),
+                    Some(Err(())) => {
+                        return Err(at(
+                            line,
+                            format!("event line `{trimmed}`: expected `Event NAME occurred at t=T seconds`"),
+                        ));
+                    }
+                    None if header.is_none() && !comment.is_empty() => {
+                        last_comment = Some((line, comment));
+                    }
+                    None => {}
                 }
                 continue;
             }
-            if header.is_none() {
-                let cells = trimmed.split(',').map(split_header).collect();
-                header = Some((line, cells));
+            let Some((_, separator, _)) = &header else {
+                let is_data = Separator::of_header(trimmed)
+                    .split(trimmed)
+                    .first()
+                    .is_some_and(|c| c.parse::<f64>().is_ok());
+                let (line, text) = match (is_data, last_comment) {
+                    (true, Some(comment)) => comment,
+                    (true, None) => {
+                        return Err(at(line, "no header line `Name (unit),…` before the data".into()));
+                    }
+                    (false, _) => (line, trimmed),
+                };
+                let separator = Separator::of_header(text);
+                header = Some((line, separator, separator.split_header(text)));
+                if is_data {
+                    rows.push(Self::row(line, trimmed, separator));
+                }
                 continue;
-            }
-            let values: Result<Vec<f64>, FlightError> = trimmed
-                .split(',')
-                .enumerate()
-                .map(|(c, v)| {
-                    let v = v.trim();
-                    v.parse::<f64>()
-                        .ok()
-                        .filter(|x| x.is_finite())
-                        .ok_or_else(|| {
-                            let name = header
-                                .as_ref()
-                                .and_then(|h| h.1.get(c))
-                                .map_or(format!("column {}", c + 1), |(n, _)| {
-                                    format!("column `{n}`")
-                                });
-                            at(line, format!("{name}: `{v}` is not a finite number"))
-                        })
-                })
-                .collect();
-            rows.push((line, values?));
+            };
+            rows.push(Self::row(line, trimmed, *separator));
         }
-        let (header_line, columns) = header.ok_or_else(|| FlightError::Header {
+        let (header_line, _, columns) = header.ok_or_else(|| FlightError::Header {
             path: path.to_string(),
             message: "no header line `Name (unit),…`".into(),
         })?;
@@ -232,67 +396,98 @@ impl Table {
         })
     }
 
+    fn row(line: usize, text: &str, separator: Separator) -> Row {
+        let mut bad = Vec::new();
+        let values = separator
+            .split(text)
+            .into_iter()
+            .enumerate()
+            .map(|(c, cell)| {
+                number(cell, separator).unwrap_or_else(|| {
+                    bad.push((c, cell.to_string()));
+                    f64::NAN
+                })
+            })
+            .collect();
+        Row { line, values, bad }
+    }
+
     fn has(&self, name: &str) -> bool {
         self.columns
             .iter()
             .any(|(n, _)| n.eq_ignore_ascii_case(name))
     }
 
-    /// The column `name` in SI units.
+    /// The column `name` in SI units; NaN where the file has a non-finite value.
     fn column(&self, name: &str, quantity: Quantity) -> Result<Vec<f64>, FlightError> {
+        let at = |line: usize, message: String| FlightError::At {
+            path: self.path.clone(),
+            line,
+            message,
+        };
         let c = self
             .columns
             .iter()
             .position(|(n, _)| n.eq_ignore_ascii_case(name))
-            .ok_or_else(|| FlightError::At {
-                path: self.path.clone(),
-                line: self.header_line,
-                message: format!(
-                    "no column `{name}`; the header has {}",
-                    self.columns
-                        .iter()
-                        .map(|(n, u)| format!("`{n} ({u})`"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
+            .ok_or_else(|| {
+                at(
+                    self.header_line,
+                    format!(
+                        "no column `{name}`; the header has {}",
+                        self.columns
+                            .iter()
+                            .map(|(n, u)| format!("`{n} ({u})`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
             })?;
         let unit = &self.columns[c].1;
-        let factor = si_factor(quantity, unit).map_err(|expected| FlightError::At {
-            path: self.path.clone(),
-            line: self.header_line,
-            message: format!("column `{name}`: unit `{unit}`; expected {expected}"),
+        let factor = si_factor(quantity, unit).map_err(|expected| {
+            at(
+                self.header_line,
+                format!("column `{name}`: unit `{unit}`; expected {expected}"),
+            )
         })?;
         self.rows
             .iter()
-            .map(|(line, values)| {
-                values
-                    .get(c)
-                    .map(|v| v * factor)
-                    .ok_or_else(|| FlightError::At {
-                        path: self.path.clone(),
-                        line: *line,
-                        message: format!(
+            .map(|row| {
+                if let Some((_, cell)) = row.bad.iter().find(|(b, _)| *b == c) {
+                    return Err(at(row.line, format!("column `{name}`: `{cell}` is not a number")));
+                }
+                row.values.get(c).map(|v| v * factor).ok_or_else(|| {
+                    at(
+                        row.line,
+                        format!(
                             "column `{name}`: missing (the row has {} values)",
-                            values.len()
+                            row.values.len()
                         ),
-                    })
+                    )
+                })
             })
             .collect()
     }
 
-    /// The time column, checked to increase strictly.
+    /// The time column, checked to be finite and to increase strictly.
     fn time(&self, name: &str) -> Result<Vec<f64>, FlightError> {
         let t = self.column(name, Quantity::Time)?;
+        let at = |k: usize, message: String| FlightError::At {
+            path: self.path.clone(),
+            line: self.rows[k].line,
+            message,
+        };
+        if let Some(k) = t.iter().position(|x| x.is_nan()) {
+            return Err(at(k, format!("column `{name}`: not a finite time")));
+        }
         for (k, w) in t.windows(2).enumerate() {
             if w[1] <= w[0] {
-                return Err(FlightError::At {
-                    path: self.path.clone(),
-                    line: self.rows[k + 1].0,
-                    message: format!(
+                return Err(at(
+                    k + 1,
+                    format!(
                         "column `{name}`: time {} s after {} s; expected increasing times",
                         w[1], w[0]
                     ),
-                });
+                ));
             }
         }
         if t.len() < 2 {
@@ -303,23 +498,115 @@ impl Table {
         }
         Ok(t)
     }
+
+    /// The stretches in which a column the rehearsal reads has no value.
+    fn gaps(&self, t: &[f64], name: &str, values: &[f64], quantity: Quantity) -> Vec<Gap> {
+        let mut gaps = Vec::new();
+        let mut k = 0;
+        while k < values.len() {
+            if !values[k].is_nan() {
+                k += 1;
+                continue;
+            }
+            let first = k;
+            while k < values.len() && values[k].is_nan() {
+                k += 1;
+            }
+            gaps.push(Gap {
+                column: name.to_string(),
+                rate: quantity == Quantity::Rate,
+                from_s: t[first],
+                to_s: t[k - 1],
+                line: self.rows[first].line,
+                reach_s: [
+                    t[first.saturating_sub(1)],
+                    t[k.min(values.len() - 1)],
+                ],
+            });
+        }
+        gaps
+    }
+}
+
+/// A stretch of a flight in which a column the rehearsal reads is not a number
+/// (OpenRocket writes `NaN` for what it does not compute).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Gap {
+    /// The column.
+    pub column: String,
+    /// Whether the column is a body rate (which [`cueing`] may read as zero).
+    pub rate: bool,
+    /// The first and last time without a value (s).
+    pub from_s: f64,
+    /// See `from_s`.
+    pub to_s: f64,
+    /// The line of the first row without a value.
+    pub line: usize,
+    /// The samples around the gap; a reading between them interpolates into it (s).
+    pub reach_s: [f64; 2],
+}
+
+/// A plain file's first [`PAD_S`] must be the rocket at rest on the pad, its 1 g along
+/// the declared axis: otherwise the file is refused saying where the 1 g is.
+fn check_pad(
+    table: &Table,
+    t: &[f64],
+    f: &[Vector3<f64>],
+    axis: RocketAxis,
+) -> Result<(), FlightError> {
+    let g = STANDARD_GRAVITY;
+    let n = t.iter().take_while(|&&x| x <= t[0] + PAD_S).count().max(1);
+    let mean = f[..n].iter().sum::<Vector3<f64>>() / n as f64;
+    let fail = |message: String| FlightError::At {
+        path: table.path.clone(),
+        line: table.rows[0].line,
+        message,
+    };
+    if mean.iter().any(|x| x.is_nan()) || ((mean.norm() - g) / g).abs() > PAD_TOLERANCE {
+        return Err(fail(format!(
+            "the first {PAD_S} s ({n} rows) read |f| = {:.3} g, not the 1 g of a rocket at rest on the pad; a plain flight must begin on the pad, where its 1 g shows which axis runs along the rocket",
+            mean.norm() / g
+        )));
+    }
+    let along = axis.sign * mean[axis.index];
+    if along >= (1.0 - PAD_TOLERANCE) * mean.norm() {
+        return Ok(());
+    }
+    let (index, value) = mean
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .map(|(i, v)| (i, *v))
+        .unwrap_or((0, 0.0));
+    let found = RocketAxis {
+        index,
+        sign: value.signum(),
+    };
+    Err(fail(format!(
+        "the pad reading (first {PAD_S} s, {n} rows) is {:.3} g on {found}, {:.3} g on the axis declared along the rocket ({axis}); declare the rocket's axis with --rocket-axis {}",
+        value.abs() / g,
+        along / g,
+        found.to_string().trim_start_matches('+')
+    )))
 }
 
 impl Flight {
-    /// Reads a flight file, recognising its format from its columns.
-    pub fn load(path: impl AsRef<Path>) -> Result<Self, FlightError> {
+    /// Reads a flight file, recognising its format from its columns; a plain file is
+    /// read with `rocket_axis` along the rocket.
+    pub fn load(path: impl AsRef<Path>, rocket_axis: RocketAxis) -> Result<Self, FlightError> {
         let path = path.as_ref();
         let p = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|error| FlightError::Io {
             path: p.clone(),
             error,
         })?;
-        Self::parse(&text, &p)
+        Self::parse(&text, &p, rocket_axis)
     }
 
     /// Parses flight text; `path` names it in errors.
-    pub fn parse(text: &str, path: &str) -> Result<Self, FlightError> {
+    pub fn parse(text: &str, path: &str, rocket_axis: RocketAxis) -> Result<Self, FlightError> {
         let table = Table::parse(text, path)?;
+        let mut gaps = Vec::new();
         let g = STANDARD_GRAVITY;
         let (format, time_s, specific_force_m_s2, rate_rad_s) = if table
             .has("Vertical acceleration")
@@ -333,6 +620,16 @@ impl Flight {
                 table.column("Pitch rate", Quantity::Rate)?,
                 table.column("Yaw rate", Quantity::Rate)?,
             ];
+            for (name, values, quantity) in [
+                ("Vertical acceleration", &a_v, Quantity::Acceleration),
+                ("Lateral acceleration", &a_l, Quantity::Acceleration),
+                ("Vertical orientation (zenith)", &zenith, Quantity::Angle),
+                ("Roll rate", &rates[0], Quantity::Rate),
+                ("Pitch rate", &rates[1], Quantity::Rate),
+                ("Yaw rate", &rates[2], Quantity::Rate),
+            ] {
+                gaps.extend(table.gaps(&t, name, values, quantity));
+            }
             let f = (0..t.len())
                 .map(|k| {
                     let (s, c) = (PI / 2.0 - zenith[k]).sin_cos();
@@ -366,6 +663,15 @@ impl Flight {
                 table.column("ω2", Quantity::Rate)?,
                 table.column("ω3", Quantity::Rate)?,
             ];
+            for (name, values) in ["Ax", "Ay", "Az"].iter().zip(&a) {
+                gaps.extend(table.gaps(&t, name, values, Quantity::Acceleration));
+            }
+            for (name, values) in ["e0", "e1", "e2", "e3"].iter().zip(&e) {
+                gaps.extend(table.gaps(&t, name, values, Quantity::Plain));
+            }
+            for (name, values) in ["ω1", "ω2", "ω3"].iter().zip(&w) {
+                gaps.extend(table.gaps(&t, name, values, Quantity::Rate));
+            }
             // RocketPy's body z is the rocket's axis; ours is x: (x, y, z)_ours = (z, x, y)_rocketpy.
             let f = (0..t.len())
                 .map(|k| {
@@ -382,15 +688,27 @@ impl Flight {
             (Format::RocketPy, t, f, rates)
         } else if table.has("fx") {
             let t = table.time("time")?;
-            let c = |n| table.column(n, Quantity::Acceleration);
-            let r = |n| table.column(n, Quantity::Rate);
-            let (fx, fy, fz, wx, wy, wz) =
-                (c("fx")?, c("fy")?, c("fz")?, r("wx")?, r("wy")?, r("wz")?);
-            let f = (0..t.len())
-                .map(|k| Vector3::new(fx[k], fy[k], fz[k]))
+            let force = ["fx", "fy", "fz"]
+                .map(|n| table.column(n, Quantity::Acceleration))
+                .into_iter()
+                .collect::<Result<Vec<_>, _>>()?;
+            let rate = ["wx", "wy", "wz"]
+                .map(|n| table.column(n, Quantity::Rate))
+                .into_iter()
+                .collect::<Result<Vec<_>, _>>()?;
+            for (name, values) in ["fx", "fy", "fz"].iter().zip(&force) {
+                gaps.extend(table.gaps(&t, name, values, Quantity::Acceleration));
+            }
+            for (name, values) in ["wx", "wy", "wz"].iter().zip(&rate) {
+                gaps.extend(table.gaps(&t, name, values, Quantity::Rate));
+            }
+            let file_f: Vec<Vector3<f64>> = (0..t.len())
+                .map(|k| Vector3::new(force[0][k], force[1][k], force[2][k]))
                 .collect();
+            check_pad(&table, &t, &file_f, rocket_axis)?;
+            let f = file_f.iter().map(|v| rocket_axis.to_body(v)).collect();
             let w = (0..t.len())
-                .map(|k| Vector3::new(wx[k], wy[k], wz[k]))
+                .map(|k| rocket_axis.to_body(&Vector3::new(rate[0][k], rate[1][k], rate[2][k])))
                 .collect();
             (Format::Plain, t, f, w)
         } else {
@@ -409,7 +727,34 @@ impl Flight {
             specific_force_m_s2,
             rate_rad_s,
             events,
+            gaps,
         })
+    }
+
+    /// Refuses to play `[start, end]` (s) where a column read has no value: every
+    /// column, or every column but the rates if `zero_rates` reads missing rates as 0.
+    pub fn check_window(&self, start: f64, end: f64, zero_rates: bool) -> Result<(), String> {
+        let Some(gap) = self
+            .gaps
+            .iter()
+            .find(|g| !(g.rate && zero_rates) && start < g.reach_s[1] && end > g.reach_s[0])
+        else {
+            return Ok(());
+        };
+        let after = self
+            .events
+            .iter()
+            .rev()
+            .find(|(_, t)| *t <= gap.from_s)
+            .map_or(String::new(), |(name, t)| format!(", after {name} at {t} s"));
+        let mut text = format!(
+            "{}:{}: column `{}` has no value (NaN) from {} s to {} s{after}, inside the window played ({start} s to {end} s); play a window without it (cueing.window_s)",
+            self.source, gap.line, gap.column, gap.from_s, gap.to_s
+        );
+        if gap.rate {
+            text += ", or read the missing rates as zero (cueing.missing_rates = \"zero\")";
+        }
+        Err(text)
     }
 
     /// The body-frame reading at `t_s`, linearly interpolated (held beyond the ends).

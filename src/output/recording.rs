@@ -345,7 +345,7 @@ pub fn write(
         path: path.display().to_string(),
         message,
     };
-    let partial = path.with_extension("rrd.partial");
+    let partial = super::run_dir::Partial::new(path);
     let rec = rerun::RecordingStreamBuilder::new("twin")
         .recording_id(format!("twin-{}-seed-{}", scenario.name, scenario.seed))
         .enabled(true)
@@ -353,7 +353,7 @@ pub fn write(
             model,
             reference.is_some_and(|r| !r.events.is_empty()),
         ))
-        .save(&partial)
+        .save(partial.path())
         .map_err(|e| fail(e.to_string()))?;
     rec.set_log_time_enabled(false);
     rec.send_recording_name(format!("{} (seed {})", scenario.name, scenario.seed))
@@ -361,7 +361,7 @@ pub fn write(
     log_all(&rec, model, scenario, study, reference).map_err(|e| fail(e.to_string()))?;
     rec.flush_blocking().map_err(|e| fail(e.to_string()))?;
     drop(rec);
-    std::fs::rename(&partial, path).map_err(|e| fail(e.to_string()))
+    partial.commit().map_err(|e| fail(e.to_string()))
 }
 
 fn log_all(
