@@ -244,7 +244,9 @@ fn bad_flight_files_name_the_file_the_line_and_the_column() {
         ),
     ];
     for (text, want) in cases {
-        let err = Flight::parse(&text, "f.csv", Default::default()).unwrap_err().to_string();
+        let err = Flight::parse(&text, "f.csv", Default::default())
+            .unwrap_err()
+            .to_string();
         assert!(err.starts_with(want), "got  {err}\nwant {want}");
     }
 }

@@ -182,9 +182,11 @@ fn the_same_seed_gives_the_same_recording() {
 fn a_rehearsal_recording_shows_the_flight_beside_the_rig() {
     let model = common::sp100d();
     let base = Scenario::load(common::repo_path("scenarios/rehearse.toml")).unwrap();
-    let flight =
-        twin::flight::Flight::load(common::repo_path("assets/flights/sample_openrocket.csv"), Default::default())
-            .unwrap();
+    let flight = twin::flight::Flight::load(
+        common::repo_path("assets/flights/sample_openrocket.csv"),
+        Default::default(),
+    )
+    .unwrap();
     let r = twin::study::rehearse::run(&model, flight, &base, FRAMES_PER_S).unwrap();
     let reference = recording::Reference {
         label: "flight".into(),

@@ -80,7 +80,10 @@ fn a_run_into_a_used_folder_replaces_what_the_previous_run_wrote() {
     );
     assert_eq!(files, listed(&dir));
     // Beside the folder only its lock file; no staging folder, no partial file.
-    assert_eq!(entries(&root), [".mixed6.lock", "mixed6"].map(String::from).into());
+    assert_eq!(
+        entries(&root),
+        [".mixed6.lock", "mixed6"].map(String::from).into()
+    );
 }
 
 /// A run that fails after it has begun writing (the recording cannot be created) leaves
@@ -97,7 +100,10 @@ fn a_failed_run_leaves_the_previous_results_intact() {
     assert!(err.contains("/nonexistent-folder/r.rrd"), "{err}");
     assert_eq!(std::fs::read(dir.join("report.json")).unwrap(), before);
     assert_eq!(entries(&dir), listed(&dir));
-    assert_eq!(entries(&root), [".mixed6.lock", "mixed6"].map(String::from).into());
+    assert_eq!(
+        entries(&root),
+        [".mixed6.lock", "mixed6"].map(String::from).into()
+    );
 }
 
 /// Ctrl-C during a run: twin exits with 130, removes its staging folder and partial
@@ -125,7 +131,10 @@ fn an_interrupted_run_leaves_the_previous_results_intact() {
     let staging = root.join(format!(".mixed6.run-{}", child.id()));
     let started = Instant::now();
     while !staging.exists() {
-        assert!(started.elapsed() < Duration::from_secs(60), "no staging folder");
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "no staging folder"
+        );
         std::thread::sleep(Duration::from_millis(2));
     }
     // SAFETY: sending a signal to our own child process.
@@ -138,7 +147,10 @@ fn an_interrupted_run_leaves_the_previous_results_intact() {
     assert!(err.contains("interrupted"), "{err}");
     assert_eq!(std::fs::read(dir.join("report.json")).unwrap(), before);
     assert_eq!(entries(&dir), listed(&dir));
-    assert_eq!(entries(&root), [".mixed6.lock", "mixed6"].map(String::from).into());
+    assert_eq!(
+        entries(&root),
+        [".mixed6.lock", "mixed6"].map(String::from).into()
+    );
 }
 
 /// A second run into a folder another run holds is refused at once, naming the folder.
@@ -194,6 +206,9 @@ fn report_json_names_every_file_of_its_run() {
     ]);
     ok(&out);
     let files = entries(&dir);
-    assert!(files.contains("r.rrd") && files.contains("cue.csv"), "{files:?}");
+    assert!(
+        files.contains("r.rrd") && files.contains("cue.csv"),
+        "{files:?}"
+    );
     assert_eq!(files, listed(&dir));
 }

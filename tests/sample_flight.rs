@@ -22,8 +22,11 @@ fn the_committed_sample_flight_is_what_the_example_writes() {
 
 #[test]
 fn the_sample_flight_reads_as_an_openrocket_export() {
-    let f = twin::flight::Flight::load(common::repo_path("assets/flights/sample_openrocket.csv"), Default::default())
-        .unwrap();
+    let f = twin::flight::Flight::load(
+        common::repo_path("assets/flights/sample_openrocket.csv"),
+        Default::default(),
+    )
+    .unwrap();
     assert_eq!(f.format, twin::flight::Format::OpenRocket);
     let names: Vec<&str> = f.events.iter().map(|(n, _)| n.as_str()).collect();
     for event in ["LAUNCH", "LIFTOFF", "BURNOUT", "APOGEE"] {

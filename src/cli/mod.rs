@@ -76,13 +76,22 @@ pub fn refuse_unsafe(path: &Path, what: &str, plan: &Plan) -> Result<()> {
 }
 
 /// Draws `figures` into the run's folder and lists them; says so on `out`.
-pub fn write_figures(run: &mut RunDir, figures: &[Figure], mut out: impl std::io::Write) -> Result<()> {
+pub fn write_figures(
+    run: &mut RunDir,
+    figures: &[Figure],
+    mut out: impl std::io::Write,
+) -> Result<()> {
     let written = twin::output::plots::render_all(figures, run.path())?;
     for path in &written {
         if let Some(name) = path.file_name() {
             run.add(name.to_string_lossy());
         }
     }
-    writeln!(out, "{} figures in {}", written.len(), run.target().display())?;
+    writeln!(
+        out,
+        "{} figures in {}",
+        written.len(),
+        run.target().display()
+    )?;
     Ok(())
 }

@@ -179,7 +179,13 @@ impl Params {
             p.zero_missing_rates = match v.as_str() {
                 "refuse" => false,
                 "zero" => true,
-                _ => return Err(bad("missing_rates", format!("\"{v}\""), "\"refuse\" or \"zero\"")),
+                _ => {
+                    return Err(bad(
+                        "missing_rates",
+                        format!("\"{v}\""),
+                        "\"refuse\" or \"zero\"",
+                    ));
+                }
             };
         }
         if let Some(v) = raw.time_scale {
@@ -363,7 +369,10 @@ fn washout(
         let flight_t = start + t / params.time_scale;
         let (f_body, mut w_body) = flight.at(flight_t);
         if params.zero_missing_rates {
-            w_body.iter_mut().filter(|x| x.is_nan()).for_each(|x| *x = 0.0);
+            w_body
+                .iter_mut()
+                .filter(|x| x.is_nan())
+                .for_each(|x| *x = 0.0);
         }
         let f = plate_from_sensor * rocket_to_plate(&f_body) - Vector3::new(0.0, 0.0, g);
         let w = plate_from_sensor * rocket_to_plate(&w_body);

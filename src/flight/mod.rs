@@ -352,7 +352,9 @@ impl Table {
                     Some(Err(())) => {
                         return Err(at(
                             line,
-                            format!("event line `{trimmed}`: expected `Event NAME occurred at t=T seconds`"),
+                            format!(
+                                "event line `{trimmed}`: expected `Event NAME occurred at t=T seconds`"
+                            ),
                         ));
                     }
                     None if header.is_none() && !comment.is_empty() => {
@@ -370,7 +372,10 @@ impl Table {
                 let (line, text) = match (is_data, last_comment) {
                     (true, Some(comment)) => comment,
                     (true, None) => {
-                        return Err(at(line, "no header line `Name (unit),…` before the data".into()));
+                        return Err(at(
+                            line,
+                            "no header line `Name (unit),…` before the data".into(),
+                        ));
                     }
                     (false, _) => (line, trimmed),
                 };
@@ -453,7 +458,10 @@ impl Table {
             .iter()
             .map(|row| {
                 if let Some((_, cell)) = row.bad.iter().find(|(b, _)| *b == c) {
-                    return Err(at(row.line, format!("column `{name}`: `{cell}` is not a number")));
+                    return Err(at(
+                        row.line,
+                        format!("column `{name}`: `{cell}` is not a number"),
+                    ));
                 }
                 row.values.get(c).map(|v| v * factor).ok_or_else(|| {
                     at(
@@ -518,10 +526,7 @@ impl Table {
                 from_s: t[first],
                 to_s: t[k - 1],
                 line: self.rows[first].line,
-                reach_s: [
-                    t[first.saturating_sub(1)],
-                    t[k.min(values.len() - 1)],
-                ],
+                reach_s: [t[first.saturating_sub(1)], t[k.min(values.len() - 1)]],
             });
         }
         gaps
@@ -746,7 +751,9 @@ impl Flight {
             .iter()
             .rev()
             .find(|(_, t)| *t <= gap.from_s)
-            .map_or(String::new(), |(name, t)| format!(", after {name} at {t} s"));
+            .map_or(String::new(), |(name, t)| {
+                format!(", after {name} at {t} s")
+            });
         let mut text = format!(
             "{}:{}: column `{}` has no value (NaN) from {} s to {} s{after}, inside the window played ({start} s to {end} s); play a window without it (cueing.window_s)",
             self.source, gap.line, gap.column, gap.from_s, gap.to_s

@@ -329,7 +329,12 @@ fn check_replaceable(dir: &Path) -> Result<(), RunDirError> {
     foreign.truncate(5);
     Err(RunDirError::Foreign {
         dir: dir.display().to_string(),
-        files: foreign.join(", ") + &if more > 0 { format!(" and {more} more") } else { String::new() },
+        files: foreign.join(", ")
+            + &if more > 0 {
+                format!(" and {more} more")
+            } else {
+                String::new()
+            },
     })
 }
 
