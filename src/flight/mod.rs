@@ -5,7 +5,8 @@
 //!
 //! All three are tables whose columns are named `Name (unit)`, their cells separated by
 //! `,`, `;`, a tab or spaces (the header's separator is the file's), with comment lines
-//! starting `#`, `%`, `//` or `;`, a UTF-8 byte-order mark or not, LF or CRLF:
+//! starting `#`, `%`, `//` or `;`, in UTF-8 (a byte-order mark or not) or Windows-1252,
+//! LF or CRLF:
 //! - OpenRocket: the header is the last comment line before the data
 //!   (`# Time (s),Altitude (m),…`); event lines (`# Event BURNOUT occurred at t=2.53
 //!   seconds`) are interleaved. OpenRocket writes `NaN` for what it does not compute
@@ -551,8 +552,9 @@ pub struct Gap {
     pub reach_s: [f64; 2],
 }
 
-/// A plain file's first [`PAD_S`] must be the rocket at rest on the pad, its 1 g along
-/// the declared axis: otherwise the file is refused saying where the 1 g is.
+/// A plain file must begin with the rocket at rest on the pad (its first rows, up to
+/// [`PAD_S`], at 1 g within [`PAD_TOLERANCE`]), their mean 1 g along the declared axis:
+/// otherwise the file is refused saying where the 1 g is.
 fn check_pad(
     table: &Table,
     t: &[f64],
@@ -560,19 +562,23 @@ fn check_pad(
     axis: RocketAxis,
 ) -> Result<(), FlightError> {
     let g = STANDARD_GRAVITY;
-    let n = t.iter().take_while(|&&x| x <= t[0] + PAD_S).count().max(1);
-    let mean = f[..n].iter().sum::<Vector3<f64>>() / n as f64;
+    let at_rest = |k: usize| ((f[k].norm() - g) / g).abs() <= PAD_TOLERANCE;
+    let n = (0..t.len())
+        .take_while(|&k| t[k] <= t[0] + PAD_S && at_rest(k))
+        .count();
     let fail = |message: String| FlightError::At {
         path: table.path.clone(),
         line: table.rows[0].line,
         message,
     };
-    if mean.iter().any(|x| x.is_nan()) || ((mean.norm() - g) / g).abs() > PAD_TOLERANCE {
+    if n == 0 {
         return Err(fail(format!(
-            "the first {PAD_S} s ({n} rows) read |f| = {:.3} g, not the 1 g of a rocket at rest on the pad; a plain flight must begin on the pad, where its 1 g shows which axis runs along the rocket",
-            mean.norm() / g
+            "the first row reads |f| = {:.3} g, not the 1 g of a rocket at rest on the pad; a plain flight must begin on the pad, where its 1 g shows which axis runs along the rocket",
+            f[0].norm() / g
         )));
     }
+    let mean = f[..n].iter().sum::<Vector3<f64>>() / n as f64;
+    let rest = format!("the first {n} rows, {:.2} s at rest", t[n - 1] - t[0]);
     let along = axis.sign * mean[axis.index];
     if along >= (1.0 - PAD_TOLERANCE) * mean.norm() {
         return Ok(());
@@ -588,7 +594,7 @@ fn check_pad(
         sign: value.signum(),
     };
     Err(fail(format!(
-        "the pad reading (first {PAD_S} s, {n} rows) is {:.3} g on {found}, {:.3} g on the axis declared along the rocket ({axis}); declare the rocket's axis with --rocket-axis {}",
+        "the pad reading ({rest}) is {:.3} g on {found}, {:.3} g on the axis declared along the rocket ({axis}); declare the rocket's axis with --rocket-axis {}",
         value.abs() / g,
         along / g,
         found.to_string().trim_start_matches('+')
@@ -601,10 +607,16 @@ impl Flight {
     pub fn load(path: impl AsRef<Path>, rocket_axis: RocketAxis) -> Result<Self, FlightError> {
         let path = path.as_ref();
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|error| FlightError::Io {
+        let bytes = std::fs::read(path).map_err(|error| FlightError::Io {
             path: p.clone(),
             error,
         })?;
+        // UTF-8 (with or without a byte-order mark), or the Windows code page that
+        // OpenRocket up to 15.03 wrote on Windows (`°`, `²` as single bytes).
+        let text = match std::str::from_utf8(&bytes) {
+            Ok(text) => std::borrow::Cow::Borrowed(text),
+            Err(_) => encoding_rs::WINDOWS_1252.decode(&bytes).0,
+        };
         Self::parse(&text, &p, rocket_axis)
     }
 
