@@ -67,8 +67,23 @@ pub fn finite3(key: &str, v: [f64; 3], to_si: f64) -> Result<Vector3<f64>, Inval
     }
 }
 
+/// One line for a TOML error in `text` (the file's text, when the error came from
+/// parsing it): `line L, column C (`the line`): what toml says`, with a suggestion for a
+/// near-miss key; toml's own message spans several lines with a drawn snippet.
+pub fn toml_error(text: Option<&str>, e: &toml::de::Error) -> String {
+    let message = suggest(e.message().split_whitespace().collect::<Vec<_>>().join(" "));
+    let place = text.zip(e.span()).map(|(text, span)| {
+        let before = &text[..span.start.min(text.len())];
+        let line = before.matches('\n').count() + 1;
+        let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        let source = text.lines().nth(line - 1).unwrap_or("").trim();
+        format!("line {line}, column {column} (`{source}`): ")
+    });
+    place.unwrap_or_default() + &message
+}
+
 /// Adds "did you mean `x`?" to serde's "unknown field `y`, expected one of `a`, `b`".
-pub fn suggest(message: String) -> String {
+fn suggest(message: String) -> String {
     let Some(rest) = message.split("unknown field `").nth(1) else {
         return message;
     };

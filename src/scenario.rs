@@ -44,7 +44,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::config::{Invalid, suggest};
+use crate::config::Invalid;
 use crate::flight::cueing::{self, ParamsToml};
 use crate::physics::{SimOptions, SimulationToml};
 use crate::pipeline::card::{Controller, ControllerToml};
@@ -175,7 +175,7 @@ impl Scenario {
     pub fn parse(text: &str, path: &str) -> Result<Self, ScenarioError> {
         let raw: ScenarioToml = toml::from_str(text).map_err(|e| ScenarioError::Toml {
             path: path.to_string(),
-            message: suggest(e.to_string()),
+            message: crate::config::toml_error(Some(text), &e),
         })?;
         let invalid =
             |table: &'static str| move |e: Invalid| ScenarioError::invalid(path, e.under(table));

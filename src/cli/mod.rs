@@ -19,6 +19,7 @@ use twin::output::run_dir::RunDir;
 use twin::pipeline::profile::{self, Trajectory};
 use twin::pipeline::setpoints::{self, Plan};
 use twin::scenario::Scenario;
+use twin::study::cost::Cost;
 
 /// Parses "a,b,c,d,e,f" into six finite numbers; `flag` and `names` word the errors.
 pub fn parse_six(flag: &str, names: &str, text: &str) -> Result<[f64; 6]> {
@@ -49,6 +50,22 @@ pub fn load_model(path: &Path) -> Result<RigModel> {
 /// Stages 1–3 of the pipeline for a scenario file.
 pub fn plan_scenario(model: &RigModel, path: &Path) -> Result<(Scenario, Trajectory, Plan)> {
     let scenario = Scenario::load(path)?;
+    let cost = twin::study::cost::estimate(
+        &scenario,
+        scenario.profile.duration_s,
+        twin::study::Options {
+            budget: false,
+            frames_per_s: 0.0,
+            convergence: false,
+        },
+    );
+    cost.check(&format!(
+        "{}: profile.duration_s = {} at profile.sample_interval_ms = {}",
+        path.display(),
+        scenario.profile.duration_s,
+        scenario.profile.sample_interval_s * 1e3
+    ))
+    .map_err(anyhow::Error::msg)?;
     let trajectory = profile::integrate(&scenario.profile, &model.geometry.home)
         .with_context(|| path.display().to_string())?;
     let plan = setpoints::plan(model, &trajectory, scenario.controller.contour_interval_s);
@@ -94,4 +111,53 @@ pub fn write_figures(
         run.target().display()
     )?;
     Ok(())
+}
+
+/// A long run's progress bar (physics steps against the estimate), drawn on standard
+/// error while the run lasts; nothing is drawn when standard error is not a terminal.
+pub struct Progress {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Progress {
+    /// For a long run, says the estimate `cost` (`what` names the keys that set the
+    /// run's size) and starts the bar.
+    pub fn start(cost: &Cost, what: &str) -> Option<Self> {
+        if !cost.is_long() {
+            return None;
+        }
+        eprintln!("{what}: estimated {cost}");
+        let bar = indicatif::ProgressBar::new(cost.physics_steps).with_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {percent:>3}% physics steps, {elapsed} of about {duration}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let base = twin::physics::steps_taken();
+        let thread = {
+            let stop = stop.clone();
+            std::thread::spawn(move || {
+                while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    bar.set_position(twin::physics::steps_taken() - base);
+                    std::thread::sleep(std::time::Duration::from_millis(200));
+                }
+                bar.finish_and_clear();
+            })
+        };
+        Some(Self {
+            stop,
+            thread: Some(thread),
+        })
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
 }

@@ -23,7 +23,24 @@ pub fn rehearse_cmd(
     use twin::study::rehearse;
     let flight = twin::flight::Flight::load(flight_path, rocket_axis)?;
     let base = Scenario::load(base_path)?;
+    if let Some(spec) = &base.sensor {
+        twin::study::check_mounting(model, spec)
+            .with_context(|| base_path.display().to_string())?;
+    }
+    let params = &base.cueing;
+    let [start, end] = params
+        .window_s
+        .unwrap_or([flight.time_s[0], flight.time_s[flight.time_s.len() - 1]]);
+    let rig_s = (end - start) * params.time_scale;
+    let cost = twin::study::cost::rehearsal(&base, rig_s);
+    let size = format!(
+        "{}: cueing.window_s = [{start}, {end}] at cueing.time_scale = {}: {rig_s} s of rig time",
+        base_path.display(),
+        params.time_scale
+    );
+    cost.check(&size).map_err(anyhow::Error::msg)?;
     let mut run = RunDir::begin(dir)?;
+    let progress = super::Progress::start(&cost, &size);
     let frames = if rrd.is_some() {
         twin::output::recording::FRAMES_PER_S
     } else {
@@ -38,6 +55,7 @@ pub fn rehearse_cmd(
                 base_path.display()
             )
         })?;
+    drop(progress);
     run.write("imu.csv", &report::imu_csv(&r.study))?;
     run.write("expected.csv", &report::expected_csv(&r.study))?;
     run.write("flight.csv", &report::flight_csv(&r))?;

@@ -24,10 +24,10 @@ pub fn scenario_cmd(
     let scenario = Scenario::load(path)?;
     let dir = out.unwrap_or_else(|| scenario.output_dir.clone());
     let rrd = rrd.or_else(|| spawn.then(|| dir.join("recording.rrd")));
-    if scenario.sensor.is_none() {
+    let Some(spec) = &scenario.sensor else {
         bail!("{}: {}", path.display(), study::StudyError::NoSensor);
-    }
-    let mut run = RunDir::begin(&dir)?;
+    };
+    study::check_mounting(model, spec).with_context(|| path.display().to_string())?;
     let options = study::Options {
         frames_per_s: if rrd.is_some() {
             twin::output::recording::FRAMES_PER_S
@@ -37,8 +37,19 @@ pub fn scenario_cmd(
         convergence,
         ..Default::default()
     };
+    let cost = study::cost::estimate(&scenario, scenario.profile.duration_s, options);
+    let size = format!(
+        "{}: profile.duration_s = {} at simulation.dt_ms = {}",
+        path.display(),
+        scenario.profile.duration_s,
+        scenario.simulation.dt_s * 1e3
+    );
+    cost.check(&size).map_err(anyhow::Error::msg)?;
+    let mut run = RunDir::begin(&dir)?;
+    let progress = super::Progress::start(&cost, &size);
     let study =
         study::run(model, &scenario, 10.0, options).with_context(|| path.display().to_string())?;
+    drop(progress);
     run.write("imu.csv", &report::imu_csv(&study))?;
     run.write("expected.csv", &report::expected_csv(&study))?;
     if plots {

@@ -472,6 +472,10 @@ fn cued_profile(rows: &[Row], duration: f64, dt_s: f64) -> Profile {
 /// One cue sample: rig time, plate acceleration (world axes), Euler rates.
 type Row = (f64, Vector3<f64>, Vector3<f64>);
 
+/// How many times [`cue`] halves its search for the largest scale that keeps the rig
+/// within its limits (to 1/16384 of the full cue).
+pub const BISECTION_STEPS: usize = 14;
+
 /// Cues `flight` onto `model`: the washout with `params`, scaled down (by bisection on
 /// one factor for every gain and limit) until stages 1–3 of the pipeline find no limit
 /// broken and no parts clashing. `contour_interval_s` is the card's interval.
@@ -521,7 +525,7 @@ pub fn cue(
     // rest at home, which passes unless the home pose itself breaks something.
     let (mut ok, mut bad, mut bound) = (0.0, 1.0, broken);
     let mut best = None;
-    for _ in 0..14 {
+    for _ in 0..BISECTION_STEPS {
         let mid = 0.5 * (ok + bad);
         let (profile, samples, broken) = check(mid)?;
         match broken {

@@ -601,6 +601,135 @@ fn check_pad(
     )))
 }
 
+/// A flight table read in body axes.
+struct Read {
+    format: Format,
+    time_s: Vec<f64>,
+    force: Vec<Vector3<f64>>,
+    rate: Vec<Vector3<f64>>,
+    gaps: Vec<Gap>,
+}
+
+impl Table {
+    /// The columns `names` in SI units, their gaps added to `gaps`.
+    fn read<const N: usize>(
+        &self,
+        t: &[f64],
+        names: [&str; N],
+        quantity: Quantity,
+        gaps: &mut Vec<Gap>,
+    ) -> Result<[Vec<f64>; N], FlightError> {
+        let mut columns: [Vec<f64>; N] = std::array::from_fn(|_| Vec::new());
+        for (column, name) in columns.iter_mut().zip(names) {
+            *column = self.column(name, quantity)?;
+            gaps.extend(self.gaps(t, name, column, quantity));
+        }
+        Ok(columns)
+    }
+}
+
+/// OpenRocket: the body-frame specific force from the vertical and lateral
+/// accelerations and the zenith angle (see the module's notes).
+fn openrocket(table: &Table) -> Result<Read, FlightError> {
+    let g = STANDARD_GRAVITY;
+    let mut gaps = Vec::new();
+    let t = table.time("Time")?;
+    let [a_v, a_l] = table.read(
+        &t,
+        ["Vertical acceleration", "Lateral acceleration"],
+        Quantity::Acceleration,
+        &mut gaps,
+    )?;
+    let [zenith] = table.read(
+        &t,
+        ["Vertical orientation (zenith)"],
+        Quantity::Angle,
+        &mut gaps,
+    )?;
+    let [roll, pitch, yaw] = table.read(
+        &t,
+        ["Roll rate", "Pitch rate", "Yaw rate"],
+        Quantity::Rate,
+        &mut gaps,
+    )?;
+    let force = (0..t.len())
+        .map(|k| {
+            let (s, c) = (PI / 2.0 - zenith[k]).sin_cos();
+            let up = a_v[k] + g;
+            let normal = |a_h: f64| a_h * c - up * s;
+            let a_h = if normal(a_l[k]).abs() <= normal(-a_l[k]).abs() {
+                a_l[k]
+            } else {
+                -a_l[k]
+            };
+            Vector3::new(up * c + a_h * s, 0.0, normal(a_h))
+        })
+        .collect();
+    let rate = (0..t.len())
+        .map(|k| Vector3::new(roll[k], pitch[k], yaw[k]))
+        .collect();
+    Ok(Read {
+        format: Format::OpenRocket,
+        time_s: t,
+        force,
+        rate,
+        gaps,
+    })
+}
+
+/// RocketPy: inertial accelerations turned into the body by the attitude quaternion.
+fn rocketpy(table: &Table) -> Result<Read, FlightError> {
+    let g = STANDARD_GRAVITY;
+    let mut gaps = Vec::new();
+    let t = table.time("Time")?;
+    let a = table.read(&t, ["Ax", "Ay", "Az"], Quantity::Acceleration, &mut gaps)?;
+    let e = table.read(&t, ["e0", "e1", "e2", "e3"], Quantity::Plain, &mut gaps)?;
+    let w = table.read(&t, ["ω1", "ω2", "ω3"], Quantity::Rate, &mut gaps)?;
+    // RocketPy's body z is the rocket's axis; ours is x: (x, y, z)_ours = (z, x, y)_rocketpy.
+    let force = (0..t.len())
+        .map(|k| {
+            let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                e[0][k], e[1][k], e[2][k], e[3][k],
+            ));
+            let body = q.inverse() * Vector3::new(a[0][k], a[1][k], a[2][k] + g);
+            Vector3::new(body.z, body.x, body.y)
+        })
+        .collect();
+    let rate = (0..t.len())
+        .map(|k| Vector3::new(w[2][k], w[0][k], w[1][k]))
+        .collect();
+    Ok(Read {
+        format: Format::RocketPy,
+        time_s: t,
+        force,
+        rate,
+        gaps,
+    })
+}
+
+/// Plain: body-frame columns with `rocket_axis` along the rocket, checked on the pad.
+fn plain(table: &Table, rocket_axis: RocketAxis) -> Result<Read, FlightError> {
+    let mut gaps = Vec::new();
+    let t = table.time("time")?;
+    let f = table.read(&t, ["fx", "fy", "fz"], Quantity::Acceleration, &mut gaps)?;
+    let w = table.read(&t, ["wx", "wy", "wz"], Quantity::Rate, &mut gaps)?;
+    let file_f: Vec<Vector3<f64>> = (0..t.len())
+        .map(|k| Vector3::new(f[0][k], f[1][k], f[2][k]))
+        .collect();
+    check_pad(table, &t, &file_f, rocket_axis)?;
+    let force = file_f.iter().map(|v| rocket_axis.to_body(v)).collect();
+    let rate = (0..t.len())
+        .map(|k| rocket_axis.to_body(&Vector3::new(w[0][k], w[1][k], w[2][k])))
+        .collect();
+    Ok(Read {
+        format: Format::Plain,
+        time_s: t,
+        force,
+        rate,
+        gaps,
+    })
+}
+
 impl Flight {
     /// Reads a flight file, recognising its format from its columns; a plain file is
     /// read with `rocket_axis` along the rocket.
@@ -623,111 +752,12 @@ impl Flight {
     /// Parses flight text; `path` names it in errors.
     pub fn parse(text: &str, path: &str, rocket_axis: RocketAxis) -> Result<Self, FlightError> {
         let table = Table::parse(text, path)?;
-        let mut gaps = Vec::new();
-        let g = STANDARD_GRAVITY;
-        let (format, time_s, specific_force_m_s2, rate_rad_s) = if table
-            .has("Vertical acceleration")
-        {
-            let t = table.time("Time")?;
-            let a_v = table.column("Vertical acceleration", Quantity::Acceleration)?;
-            let a_l = table.column("Lateral acceleration", Quantity::Acceleration)?;
-            let zenith = table.column("Vertical orientation (zenith)", Quantity::Angle)?;
-            let rates = [
-                table.column("Roll rate", Quantity::Rate)?,
-                table.column("Pitch rate", Quantity::Rate)?,
-                table.column("Yaw rate", Quantity::Rate)?,
-            ];
-            for (name, values, quantity) in [
-                ("Vertical acceleration", &a_v, Quantity::Acceleration),
-                ("Lateral acceleration", &a_l, Quantity::Acceleration),
-                ("Vertical orientation (zenith)", &zenith, Quantity::Angle),
-                ("Roll rate", &rates[0], Quantity::Rate),
-                ("Pitch rate", &rates[1], Quantity::Rate),
-                ("Yaw rate", &rates[2], Quantity::Rate),
-            ] {
-                gaps.extend(table.gaps(&t, name, values, quantity));
-            }
-            let f = (0..t.len())
-                .map(|k| {
-                    let (s, c) = (PI / 2.0 - zenith[k]).sin_cos();
-                    let up = a_v[k] + g;
-                    let normal = |a_h: f64| a_h * c - up * s;
-                    let a_h = if normal(a_l[k]).abs() <= normal(-a_l[k]).abs() {
-                        a_l[k]
-                    } else {
-                        -a_l[k]
-                    };
-                    Vector3::new(up * c + a_h * s, 0.0, normal(a_h))
-                })
-                .collect();
-            let w = (0..t.len())
-                .map(|k| Vector3::new(rates[0][k], rates[1][k], rates[2][k]))
-                .collect();
-            (Format::OpenRocket, t, f, w)
+        let read = if table.has("Vertical acceleration") {
+            openrocket(&table)?
         } else if table.has("ω1") {
-            let t = table.time("Time")?;
-            let a = [
-                table.column("Ax", Quantity::Acceleration)?,
-                table.column("Ay", Quantity::Acceleration)?,
-                table.column("Az", Quantity::Acceleration)?,
-            ];
-            let e = ["e0", "e1", "e2", "e3"]
-                .iter()
-                .map(|n| table.column(n, Quantity::Plain))
-                .collect::<Result<Vec<_>, _>>()?;
-            let w = [
-                table.column("ω1", Quantity::Rate)?,
-                table.column("ω2", Quantity::Rate)?,
-                table.column("ω3", Quantity::Rate)?,
-            ];
-            for (name, values) in ["Ax", "Ay", "Az"].iter().zip(&a) {
-                gaps.extend(table.gaps(&t, name, values, Quantity::Acceleration));
-            }
-            for (name, values) in ["e0", "e1", "e2", "e3"].iter().zip(&e) {
-                gaps.extend(table.gaps(&t, name, values, Quantity::Plain));
-            }
-            for (name, values) in ["ω1", "ω2", "ω3"].iter().zip(&w) {
-                gaps.extend(table.gaps(&t, name, values, Quantity::Rate));
-            }
-            // RocketPy's body z is the rocket's axis; ours is x: (x, y, z)_ours = (z, x, y)_rocketpy.
-            let f = (0..t.len())
-                .map(|k| {
-                    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-                        e[0][k], e[1][k], e[2][k], e[3][k],
-                    ));
-                    let body = q.inverse() * Vector3::new(a[0][k], a[1][k], a[2][k] + g);
-                    Vector3::new(body.z, body.x, body.y)
-                })
-                .collect();
-            let rates = (0..t.len())
-                .map(|k| Vector3::new(w[2][k], w[0][k], w[1][k]))
-                .collect();
-            (Format::RocketPy, t, f, rates)
+            rocketpy(&table)?
         } else if table.has("fx") {
-            let t = table.time("time")?;
-            let force = ["fx", "fy", "fz"]
-                .map(|n| table.column(n, Quantity::Acceleration))
-                .into_iter()
-                .collect::<Result<Vec<_>, _>>()?;
-            let rate = ["wx", "wy", "wz"]
-                .map(|n| table.column(n, Quantity::Rate))
-                .into_iter()
-                .collect::<Result<Vec<_>, _>>()?;
-            for (name, values) in ["fx", "fy", "fz"].iter().zip(&force) {
-                gaps.extend(table.gaps(&t, name, values, Quantity::Acceleration));
-            }
-            for (name, values) in ["wx", "wy", "wz"].iter().zip(&rate) {
-                gaps.extend(table.gaps(&t, name, values, Quantity::Rate));
-            }
-            let file_f: Vec<Vector3<f64>> = (0..t.len())
-                .map(|k| Vector3::new(force[0][k], force[1][k], force[2][k]))
-                .collect();
-            check_pad(&table, &t, &file_f, rocket_axis)?;
-            let f = file_f.iter().map(|v| rocket_axis.to_body(v)).collect();
-            let w = (0..t.len())
-                .map(|k| rocket_axis.to_body(&Vector3::new(rate[0][k], rate[1][k], rate[2][k])))
-                .collect();
-            (Format::Plain, t, f, w)
+            plain(&table, rocket_axis)?
         } else {
             return Err(FlightError::At {
                 path: path.to_string(),
@@ -739,12 +769,12 @@ impl Flight {
         events.sort_by(|a, b| a.1.total_cmp(&b.1));
         Ok(Self {
             source: path.to_string(),
-            format,
-            time_s,
-            specific_force_m_s2,
-            rate_rad_s,
+            format: read.format,
+            time_s: read.time_s,
+            specific_force_m_s2: read.force,
+            rate_rad_s: read.rate,
             events,
-            gaps,
+            gaps: read.gaps,
         })
     }
 

@@ -188,7 +188,7 @@ pub fn read_cases(path: &Path) -> Result<Vec<Case>, CasesError> {
 pub fn parse_cases(text: &str, path: &str) -> Result<Vec<Case>, CasesError> {
     let file: CasesFile = toml::from_str(text).map_err(|e| CasesError::Toml {
         path: path.to_string(),
-        message: e.to_string(),
+        message: crate::config::toml_error(Some(text), &e),
     })?;
     if file.case.is_empty() {
         return Err(CasesError::Empty {

@@ -30,6 +30,15 @@ use crate::model::kinematics::{self, Pose as PlatePose};
 use crate::pipeline::card::{Card, ServoGains};
 use crate::units::{pose_to_na, to_na};
 
+/// Physics steps this process has taken, every rig together: what a progress bar
+/// counts.
+static STEPS_TAKEN: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// Physics steps this process has taken so far, every rig together.
+pub fn steps_taken() -> u64 {
+    STEPS_TAKEN.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Why the rig could not be simulated.
 #[derive(Clone, Debug, thiserror::Error, PartialEq)]
 pub enum PhysicsError {
@@ -318,6 +327,7 @@ impl SimRig {
     }
 
     fn advance(&mut self, drive_mode: Drive) -> Result<StepReport, PhysicsError> {
+        STEPS_TAKEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let (setpoint, setpoint_velocity) = match drive_mode {
             Drive::Servo {
                 setpoint,

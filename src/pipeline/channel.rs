@@ -14,6 +14,11 @@ literal_matcher_from_pattern!(Number, r"^(\.?[0-9]+(\.[0-9]+)?([eE][+-]?[0-9]+)?
 /// An expression in `t` with [`Number`] literals.
 type Expr = FlatEx<f64, FloatOpsFactory<f64>, Number>;
 
+/// The longest expression read (characters): any formula a user types fits; beyond it
+/// lies generated data (which belongs in a `[profile.table]`), whose compilation and
+/// evaluation at every sample would take minutes and gigabytes.
+pub const MAX_EXPRESSION_CHARS: usize = 2000;
+
 /// A profile channel, giving SI values at any time.
 #[derive(Clone, Debug)]
 pub struct Channel {
@@ -45,6 +50,16 @@ impl Channel {
 
     /// The expression `text` in `t`, its values times `to_si`; `key` names it in errors.
     pub fn expression(key: &str, text: &str, to_si: f64) -> Result<Self, Invalid> {
+        if text.chars().count() > MAX_EXPRESSION_CHARS {
+            let head: String = text.chars().take(24).collect();
+            return Err(Invalid::new(
+                key,
+                format!("\"{head}…\" ({} characters)", text.chars().count()),
+                format!(
+                    "an expression of at most {MAX_EXPRESSION_CHARS} characters; sampled data belongs in a [profile.table] CSV"
+                ),
+            ));
+        }
         let refused = |expected: String| Invalid::new(key, format!("\"{text}\""), expected);
         let expr = Expr::parse(text).map_err(|e| {
             refused(format!(

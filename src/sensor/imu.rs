@@ -278,7 +278,7 @@ impl ImuSpec {
         }
         let mut preset: toml::Table = toml::from_str(&text).map_err(|e| ImuError::Toml {
             path: p.clone(),
-            message: e.to_string(),
+            message: config::toml_error(Some(&text), &e),
         })?;
         merge(&mut preset, overrides, "").map_err(|e| match e {
             ImuError::UnknownOverride { key, expected, .. } => ImuError::UnknownOverride {
@@ -293,7 +293,7 @@ impl ImuSpec {
             .try_into()
             .map_err(|e: toml::de::Error| ImuError::Toml {
                 path: label.clone(),
-                message: e.to_string(),
+                message: config::toml_error(None, &e),
             })?;
         Self::from_raw(raw, &label, plate_from_sensor)
     }
@@ -306,7 +306,7 @@ impl ImuSpec {
     ) -> Result<Self, ImuError> {
         let raw: PresetToml = toml::from_str(text).map_err(|e| ImuError::Toml {
             path: path.to_string(),
-            message: e.to_string(),
+            message: config::toml_error(Some(text), &e),
         })?;
         Self::from_raw(raw, path, plate_from_sensor)
     }

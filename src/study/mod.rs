@@ -14,6 +14,7 @@
 //! Beside the sensor test: [`rehearse`], a rocket flight rehearsed on the rig, and
 //! [`regress`], the thesis regressions figure by figure.
 
+pub mod cost;
 pub mod regress;
 pub mod rehearse;
 
@@ -324,6 +325,40 @@ pub enum StudyError {
     /// The profile or the physics failed.
     #[error("{0}")]
     Failed(String),
+    /// The sensor is mounted where no sensor on the plate can be.
+    #[error(
+        "sensor.position_mm = [{}, {}, {}]: {distance_mm:.0} mm from the plate's centre; expected a sensor on the plate, within {limit_mm:.0} mm (its size: twice the top joints' radius)",
+        position_mm[0], position_mm[1], position_mm[2]
+    )]
+    OffThePlate {
+        /// The mounting (mm, plate axes).
+        position_mm: [f64; 3],
+        /// Its distance from the plate's centre (mm).
+        distance_mm: f64,
+        /// The farthest a sensor on the plate can be (mm).
+        limit_mm: f64,
+    },
+}
+
+/// Refuses a sensor farther from the plate's centre than the plate's size (twice the
+/// radius of its top joints): a typo in `sensor.position_mm` (metres for millimetres)
+/// would otherwise put a lever arm of metres into every reading.
+pub fn check_mounting(model: &RigModel, spec: &ImuSpec) -> Result<(), StudyError> {
+    let radius = model
+        .geometry
+        .legs
+        .iter()
+        .map(|l| l.plate_joint_m.norm())
+        .fold(0.0, f64::max);
+    let p = spec.plate_from_sensor.translation.vector;
+    if p.norm() <= 2.0 * radius {
+        return Ok(());
+    }
+    Err(StudyError::OffThePlate {
+        position_mm: [p.x * 1e3, p.y * 1e3, p.z * 1e3],
+        distance_mm: p.norm() * 1e3,
+        limit_mm: 2e3 * radius,
+    })
 }
 
 /// Body rates from Euler-angle rates (eq. 6.1) at attitude (α, β).
@@ -663,6 +698,7 @@ pub fn run(
 ) -> Result<Study, StudyError> {
     let wall = std::time::Instant::now();
     let spec = scenario.sensor.as_ref().ok_or(StudyError::NoSensor)?;
+    check_mounting(model, spec)?;
     // Stages 1–3, refused if anything would break.
     let trajectory = profile::integrate(&scenario.profile, &model.geometry.home)
         .map_err(|e| StudyError::Failed(e.to_string()))?;
