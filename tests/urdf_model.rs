@@ -199,3 +199,42 @@ fn a_misspelt_extension_element_is_refused_with_a_suggestion() {
         "{err}"
     );
 }
+
+/// What urdf-rs read silently or without a line (issue #15): a number with a stray
+/// word in it, a joint without its parent, an actuated joint that cannot push. Each is
+/// refused naming the line, the element and what was expected.
+#[test]
+fn what_urdf_rs_reads_silently_or_without_a_line_is_refused_with_its_line() {
+    let text = sp100d_text();
+    let start = text.find("<joint name=\"leg1_active\"").unwrap();
+    let line_of_joint = text[..start].matches('\n').count() + 1;
+    let parent = text[start..].find("<parent").unwrap() + start;
+    let parent_end = text[parent..].find("/>").unwrap() + parent + 2;
+    let cases = [
+        (
+            text.replacen(
+                "<origin xyz=\"0 0 -0.05\"/>",
+                "<origin xyz=\"a 0 0 -0.05\"/>",
+                1,
+            ),
+            "<origin xyz=\"a 0 0 -0.05\">: expected 3 finite numbers".to_string(),
+        ),
+        (
+            format!("{}{}", &text[..parent], &text[parent_end..]),
+            format!(
+                "bad.urdf:{line_of_joint}: joint `leg1_active`: has no <parent link=\"…\"/>; expected one"
+            ),
+        ),
+        (
+            text.replacen("effort=\"600\"", "effort=\"0\"", 1),
+            "joint `leg1_prismatic`: <limit effort=\"0\">: expected > 0 for an actuated joint"
+                .to_string(),
+        ),
+    ];
+    for (text, want) in cases {
+        let err = refuse(&text);
+        assert!(err.contains(&want), "got  {err}\nwant {want}");
+        let line: u32 = err.split(':').nth(1).unwrap().parse().unwrap();
+        assert!(line > 1, "{err}");
+    }
+}

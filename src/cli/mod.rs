@@ -20,6 +20,7 @@ use twin::pipeline::profile::{self, Trajectory};
 use twin::pipeline::setpoints::{self, Plan};
 use twin::scenario::Scenario;
 use twin::study::cost::Cost;
+use twin::study::cost::short;
 
 /// Parses "a,b,c,d,e,f" into six finite numbers; `flag` and `names` word the errors.
 pub fn parse_six(flag: &str, names: &str, text: &str) -> Result<[f64; 6]> {
@@ -62,8 +63,8 @@ pub fn plan_scenario(model: &RigModel, path: &Path) -> Result<(Scenario, Traject
     cost.check(&format!(
         "{}: profile.duration_s = {} at profile.sample_interval_ms = {}",
         path.display(),
-        scenario.profile.duration_s,
-        scenario.profile.sample_interval_s * 1e3
+        short(scenario.profile.duration_s),
+        short(scenario.profile.sample_interval_s * 1e3)
     ))
     .map_err(anyhow::Error::msg)?;
     let trajectory = profile::integrate(&scenario.profile, &model.geometry.home)

@@ -10,6 +10,7 @@ use twin::output::report;
 use twin::output::run_dir::RunDir;
 use twin::scenario::Scenario;
 use twin::study;
+use twin::study::cost::short;
 
 pub fn rehearse_cmd(
     model: &RigModel,
@@ -34,9 +35,10 @@ pub fn rehearse_cmd(
     let rig_s = (end - start) * params.time_scale;
     let cost = twin::study::cost::rehearsal(&base, rig_s);
     let size = format!(
-        "{}: cueing.window_s = [{start}, {end}] at cueing.time_scale = {}: {rig_s} s of rig time",
+        "{}: cueing.window_s = [{start}, {end}] at cueing.time_scale = {}: {} s of rig time",
         base_path.display(),
-        params.time_scale
+        short(params.time_scale),
+        short(rig_s)
     );
     cost.check(&size).map_err(anyhow::Error::msg)?;
     let mut run = RunDir::begin(dir)?;

@@ -11,6 +11,7 @@ use twin::output::report;
 use twin::output::run_dir::RunDir;
 use twin::scenario::Scenario;
 use twin::study;
+use twin::study::cost::short;
 
 pub fn scenario_cmd(
     model: &RigModel,
@@ -41,8 +42,8 @@ pub fn scenario_cmd(
     let size = format!(
         "{}: profile.duration_s = {} at simulation.dt_ms = {}",
         path.display(),
-        scenario.profile.duration_s,
-        scenario.simulation.dt_s * 1e3
+        short(scenario.profile.duration_s),
+        short(scenario.simulation.dt_s * 1e3)
     );
     cost.check(&size).map_err(anyhow::Error::msg)?;
     let mut run = RunDir::begin(&dir)?;

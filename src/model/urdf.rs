@@ -491,6 +491,7 @@ fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelError> {
         name: source_name,
         doc,
     };
+    check_structure(&src)?;
     let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf {
         source_name: source_name.to_string(),
         message: e.to_string(),
@@ -521,6 +522,102 @@ fn parse(text: &str, source_name: &str) -> Result<RigModel, ModelError> {
         legs,
         geometry,
     })
+}
+
+/// URDF's numeric attributes and how many numbers each holds.
+const NUMERIC_ATTRIBUTES: [(&str, &str, usize); 20] = [
+    ("origin", "xyz", 3),
+    ("origin", "rpy", 3),
+    ("axis", "xyz", 3),
+    ("mass", "value", 1),
+    ("inertia", "ixx", 1),
+    ("inertia", "ixy", 1),
+    ("inertia", "ixz", 1),
+    ("inertia", "iyy", 1),
+    ("inertia", "iyz", 1),
+    ("inertia", "izz", 1),
+    ("limit", "lower", 1),
+    ("limit", "upper", 1),
+    ("limit", "effort", 1),
+    ("limit", "velocity", 1),
+    ("box", "size", 3),
+    ("cylinder", "radius", 1),
+    ("cylinder", "length", 1),
+    ("sphere", "radius", 1),
+    ("dynamics", "damping", 1),
+    ("dynamics", "friction", 1),
+];
+
+/// What urdf-rs reads without a line number, checked first with one: every joint has a
+/// name, a type and its `<parent link>` and `<child link>`, every link a name, and every
+/// numeric attribute exactly its count of finite numbers (urdf-rs read `xyz="a 0 0
+/// -0.05"` as three numbers and dropped the `a`).
+fn check_structure(src: &Source) -> Result<(), ModelError> {
+    for node in src.doc.descendants().filter(|n| n.is_element()) {
+        let tag = node.tag_name().name();
+        let label = || match node.attribute("name") {
+            Some(name) => format!("{tag} `{name}`"),
+            None => format!("<{tag}>"),
+        };
+        let parent_is_robot = node
+            .parent_element()
+            .is_some_and(|p| p.tag_name().name() == "robot");
+        if parent_is_robot && (tag == "link" || tag == "joint") && node.attribute("name").is_none()
+        {
+            return Err(src.invalid_at(node, label(), "has no `name`; expected a name"));
+        }
+        if parent_is_robot && tag == "joint" {
+            if node.attribute("type").is_none() {
+                return Err(src.invalid_at(node, label(), "has no `type`; expected revolute, prismatic, fixed, continuous, floating or planar"));
+            }
+            for child in ["parent", "child"] {
+                let named = node
+                    .children()
+                    .any(|c| c.tag_name().name() == child && c.attribute("link").is_some());
+                if !named {
+                    return Err(src.invalid_at(
+                        node,
+                        label(),
+                        format!("has no <{child} link=\"…\"/>; expected one"),
+                    ));
+                }
+            }
+        }
+        for (element, attribute, count) in NUMERIC_ATTRIBUTES {
+            if tag != element {
+                continue;
+            }
+            let Some(value) = node.attribute(attribute) else {
+                continue;
+            };
+            let numbers: Vec<Option<f64>> = value
+                .split_whitespace()
+                .map(|v| v.parse::<f64>().ok().filter(|x| x.is_finite()))
+                .collect();
+            if numbers.len() != count || numbers.iter().any(Option::is_none) {
+                let owner = node
+                    .ancestors()
+                    .skip(1)
+                    .find(|a| a.attribute("name").is_some() && a.tag_name().name() != "robot")
+                    .map_or_else(label, |a| {
+                        format!(
+                            "{} `{}`",
+                            a.tag_name().name(),
+                            a.attribute("name").unwrap_or("")
+                        )
+                    });
+                return Err(src.invalid_at(
+                    node,
+                    owner,
+                    format!(
+                        "<{tag} {attribute}=\"{value}\">: expected {count} finite number{}",
+                        if count == 1 { "" } else { "s" }
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The elements of `twin`'s extension: the closure, its two bodies, the clearance.
@@ -937,6 +1034,23 @@ fn leg_joints(
             joint_indices: [leg.active, leg.passive, leg.prismatic],
         }
     });
+    for leg in &legs {
+        // The actuated joints must be able to move the rig: a zero effort or speed
+        // limit would make every profile "break a limit" or the servos inert.
+        for limit in [&leg.active, &leg.prismatic] {
+            for (attribute, value) in [("effort", limit.effort), ("velocity", limit.velocity)] {
+                if !(value > 0.0) {
+                    return Err(src.invalid(
+                        "joint",
+                        &limit.joint,
+                        format!(
+                            "<limit {attribute}=\"{value}\">: expected > 0 for an actuated joint"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
     for (i, leg) in legs.iter().enumerate() {
         let mass = links[leg.rod_link].mass_kg;
         if mass <= 0.0 {

@@ -43,7 +43,8 @@ pub struct Cost {
 /// The cost of [`super::run`] on `scenario` with its profile `duration_s` long.
 pub fn estimate(scenario: &Scenario, duration_s: f64, options: Options) -> Cost {
     let dt = scenario.simulation.dt_s;
-    let steps = (duration_s / dt).ceil().max(1.0);
+    // Each motion first settles on the card's first point.
+    let steps = (duration_s / dt).round().max(1.0) + (crate::physics::SETTLE_S / dt).round();
     let variants = if options.budget {
         budget_variants()
     } else {
@@ -181,4 +182,12 @@ fn duration(s: f64) -> String {
     } else {
         format!("{:.1} days", s / 86400.0)
     }
+}
+
+/// `x` to six significant digits, as a user would type it (`0.000001`, not
+/// `0.0000010000000000000002`), for the keys named in a refusal.
+pub fn short(x: f64) -> String {
+    format!("{x:.5e}")
+        .parse::<f64>()
+        .map_or_else(|_| x.to_string(), |v| v.to_string())
 }
