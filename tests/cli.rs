@@ -230,10 +230,13 @@ fn export_writes_the_table_and_refuses_a_profile_past_a_limit() {
             && err.contains("at t = "),
         "{err}"
     );
-    assert!(
-        !refused.exists() && !dir.join("too_far.csv.partial").exists(),
-        "nothing is written"
-    );
+    let partial = std::fs::read_dir(&dir).unwrap().any(|e| {
+        e.unwrap()
+            .file_name()
+            .to_string_lossy()
+            .ends_with(".partial")
+    });
+    assert!(!refused.exists() && !partial, "nothing is written");
 }
 
 #[test]

@@ -82,7 +82,12 @@ fn the_recording_holds_the_rig_the_sensor_and_the_study() {
     let (model, scenario, s) = short_mixed6();
     let path = scratch("content").join("short.rrd");
     recording::write(&path, &model, &scenario, &s, None).unwrap();
-    assert!(!path.with_extension("rrd.partial").exists());
+    // Only the recording: its partial file was renamed.
+    let files: Vec<_> = std::fs::read_dir(path.parent().unwrap())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(files, ["short.rrd"]);
     let content = decode(&path);
     // The rig: every link the physics keeps, named after the URDF, 60 frames a second.
     let frames = (0.5 * FRAMES_PER_S) as usize;

@@ -304,6 +304,9 @@ struct Row {
     bad: Vec<(usize, String)>,
 }
 
+/// A header's cells: (name, unit).
+type Columns = Vec<(String, String)>;
+
 /// The table in a flight file.
 struct Table {
     path: String,
@@ -338,7 +341,7 @@ impl Table {
         };
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut last_comment: Option<(usize, &str)> = None;
-        let mut header: Option<(usize, Separator, Vec<(String, String)>)> = None;
+        let mut header: Option<(usize, Separator, Columns)> = None;
         let mut rows = Vec::new();
         let mut events = Vec::new();
         for (k, raw) in text.lines().enumerate() {

@@ -1039,7 +1039,7 @@ fn leg_joints(
         // limit would make every profile "break a limit" or the servos inert.
         for limit in [&leg.active, &leg.prismatic] {
             for (attribute, value) in [("effort", limit.effort), ("velocity", limit.velocity)] {
-                if !(value > 0.0) {
+                if value.is_nan() || value <= 0.0 {
                     return Err(src.invalid(
                         "joint",
                         &limit.joint,

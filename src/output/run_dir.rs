@@ -38,7 +38,7 @@ fn unregister(path: &Path) {
         .retain(|p| p != path);
 }
 
-/// A file being written beside its final name (`FILE.partial`), renamed into place by
+/// A file being written beside its final name (`FILE.PID.partial`), renamed into place by
 /// [`Partial::commit`] and removed if dropped before it, or by [`abandon_all`].
 #[derive(Debug)]
 pub struct Partial {
@@ -48,10 +48,12 @@ pub struct Partial {
 }
 
 impl Partial {
-    /// The partial file for `target` (`target` with `.partial` appended to its name).
+    /// The partial file for `target`: `target` with `.PID.partial` appended to its name,
+    /// so that two processes writing one file each write their own, and the last rename
+    /// leaves one of them whole.
     pub fn new(target: &Path) -> Self {
         let mut name = target.file_name().unwrap_or_default().to_os_string();
-        name.push(".partial");
+        name.push(format!(".{}.partial", std::process::id()));
         let partial = target.with_file_name(name);
         register(&partial);
         Self {
