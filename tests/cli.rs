@@ -3,15 +3,9 @@
 
 mod common;
 
-use std::process::{Command, Output};
+use common::{one_line_error, twin};
 
-fn twin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_twin"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the twin binary runs")
-}
+use std::process::{Command, Output};
 
 fn stdout_json(out: &Output) -> serde_json::Value {
     assert!(
@@ -20,19 +14,6 @@ fn stdout_json(out: &Output) -> serde_json::Value {
         String::from_utf8_lossy(&out.stderr)
     );
     serde_json::from_slice(&out.stdout).expect("stdout is JSON")
-}
-
-/// A failure: non-zero exit, nothing on stdout, one line on stderr.
-fn one_line_error(out: &Output) -> String {
-    assert!(!out.status.success());
-    assert!(
-        out.stdout.is_empty(),
-        "stdout: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    err
 }
 
 fn numbers(v: &serde_json::Value, key: &str) -> Vec<f64> {

@@ -4,28 +4,7 @@
 
 mod common;
 
-use std::process::{Command, Output};
-
-fn twin(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_twin"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the twin binary runs")
-}
-
-/// A failure: non-zero exit, nothing on stdout, one line on stderr; the line.
-fn one_line_error(out: &Output) -> String {
-    assert!(!out.status.success());
-    assert!(
-        out.stdout.is_empty(),
-        "stdout: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    err
-}
+use common::{one_line_error, twin};
 
 /// A shipped scenario with `replace` applied, written to the temporary folder with its
 /// preset's path made absolute.
