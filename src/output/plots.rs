@@ -37,8 +37,39 @@ impl Series {
     }
 }
 
-/// A figure: title, axis labels with units, and its lines.
+/// A second panel of a figure, stacked below the first on the same x axis: for signals
+/// whose scales differ too much to share one y axis.
+#[derive(Clone, Debug, Default)]
+pub struct Panel {
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// The lines, coloured after the first panel's.
+    pub series: Vec<Series>,
+}
+
+/// A labelled vertical line across every panel (an event).
 #[derive(Clone, Debug)]
+pub struct Mark {
+    /// Where (x units).
+    pub x: f64,
+    /// Its label, written at the top of the first panel.
+    pub label: String,
+}
+
+/// A shaded stretch of x across every panel (a bound that was active), named in the
+/// legend; stretches with one name share a colour.
+#[derive(Clone, Debug)]
+pub struct Span {
+    /// From and to (x units).
+    pub from: f64,
+    /// See `from`.
+    pub to: f64,
+    /// Its name.
+    pub name: String,
+}
+
+/// A figure: title, axis labels with units, and its lines.
+#[derive(Clone, Debug, Default)]
 pub struct Figure {
     /// File name, e.g. `fig6_2a_ax.png`.
     pub file: String,
@@ -52,6 +83,12 @@ pub struct Figure {
     pub series: Vec<Series>,
     /// Names for the integer x positions 1, 2, … (discrete figures), if any.
     pub x_names: Vec<String>,
+    /// A second panel below the first, if any.
+    pub below: Option<Panel>,
+    /// Labelled vertical lines.
+    pub marks: Vec<Mark>,
+    /// Shaded, named stretches.
+    pub spans: Vec<Span>,
 }
 
 /// A figure could not be drawn or written.
@@ -66,6 +103,14 @@ pub struct PlotError {
 
 const WIDTH: u32 = 1200;
 const HEIGHT: u32 = 700;
+/// The shades of [`Span`]s, by name in order of appearance.
+const SPAN_PALETTE: [RGBColor; 5] = [
+    RGBColor(255, 187, 120),
+    RGBColor(174, 199, 232),
+    RGBColor(152, 223, 138),
+    RGBColor(255, 152, 150),
+    RGBColor(197, 176, 213),
+];
 /// Expected, recorded, full physics, then more.
 const PALETTE: [RGBColor; 6] = [
     RGBColor(0, 0, 0),
@@ -95,7 +140,13 @@ fn range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     if !lo.is_finite() {
         return 0.0..1.0;
     }
-    let pad = ((hi - lo) * 0.05).max(1e-9 * lo.abs().max(1.0));
+    // A flat line (a flight that never moves on this axis) gets a range of ±1 unit
+    // or ±5 %, not one of 1e-9 whose labels are rounding noise.
+    let pad = if hi - lo <= 1e-9 * lo.abs().max(hi.abs()).max(1.0) {
+        (0.05 * lo.abs()).max(1.0)
+    } else {
+        (hi - lo) * 0.05
+    };
     (lo - pad)..(hi + pad)
 }
 
@@ -112,91 +163,227 @@ pub fn render(figure: &Figure, dir: &Path) -> Result<PathBuf, PlotError> {
     {
         let root = BitMapBackend::new(&partial, (WIDTH, HEIGHT)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
-        let xs = range(
-            figure
-                .series
-                .iter()
-                .flat_map(|s| s.points.iter().map(|p| p.0)),
-        );
-        let ys = range(
-            figure
-                .series
-                .iter()
-                .flat_map(|s| s.points.iter().map(|p| p.1)),
-        );
-        let mut chart = ChartBuilder::on(&root)
-            .caption(&figure.title, ("sans-serif", 26))
-            .margin(16)
-            .x_label_area_size(56)
-            .y_label_area_size(90)
-            .build_cartesian_2d(xs, ys)
+        let body = root
+            .titled(&figure.title, ("sans-serif", 26))
             .map_err(|e| fail(e.to_string()))?;
-        let names = &figure.x_names;
-        let name_of = |x: &f64| {
-            let k = x.round();
-            if names.is_empty() {
-                format!("{x}")
-            } else if (x - k).abs() < 1e-6 && k >= 1.0 && (k as usize) <= names.len() {
-                names[k as usize - 1].clone()
-            } else {
-                String::new()
-            }
+        let first = Panel {
+            y_label: figure.y_label.clone(),
+            series: figure.series.clone(),
         };
-        let mut mesh = chart.configure_mesh();
-        if !names.is_empty() {
-            mesh.x_labels(4 * names.len() + 1)
-                .x_label_formatter(&name_of);
-        }
-        mesh.x_desc(&figure.x_label)
-            .y_desc(&figure.y_label)
-            .label_style(("sans-serif", 17))
-            .axis_desc_style(("sans-serif", 19))
-            .light_line_style(RGBColor(235, 235, 235));
-        mesh.draw().map_err(|e| fail(e.to_string()))?;
-        for (k, s) in figure.series.iter().enumerate() {
-            let color = PALETTE[k % PALETTE.len()];
-            let legend = move |(x, y): (i32, i32)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
-            };
-            if s.width == 0 {
-                // Hollow and large first, filled and small after: both stay visible
-                // where they coincide.
-                let style = if k == 0 {
-                    color.stroke_width(2)
-                } else {
-                    color.filled()
-                };
-                let size = if k == 0 { 10 } else { 5 };
-                chart
-                    .draw_series(s.points.iter().map(|&p| Circle::new(p, size, style)))
-                    .map_err(|e| fail(e.to_string()))?
-                    .label(&s.name)
-                    .legend(legend);
-            } else {
-                chart
-                    .draw_series(LineSeries::new(
-                        s.points.iter().copied(),
-                        color
-                            .mix(if s.width > 2 { 0.45 } else { 1.0 })
-                            .stroke_width(s.width),
-                    ))
-                    .map_err(|e| fail(e.to_string()))?
-                    .label(&s.name)
-                    .legend(legend);
+        match &figure.below {
+            None => draw_panel(&body, figure, &first, 0, true).map_err(fail)?,
+            Some(below) => {
+                let (top, bottom) = body.split_vertically(HEIGHT * 11 / 24);
+                draw_panel(&top, figure, &first, 0, false).map_err(fail)?;
+                draw_panel(&bottom, figure, below, first.series.len(), true).map_err(fail)?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 17))
-            .draw()
-            .map_err(|e| fail(e.to_string()))?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
     std::fs::rename(&partial, &path).map_err(|e| fail(e.to_string()))?;
     Ok(path)
+}
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// Height of a row of mark labels (pixels).
+const MARK_ROW_PX: u32 = 17;
+/// The plot's width inside its axes (pixels, about).
+const PLOT_PX: f64 = 1080.0;
+
+/// The row of each mark's label, and whether it is written to the left of its line
+/// (near the right edge): the first row on which it does not overlap a label already
+/// placed (labels about 8.5 px a character wide on a plot about 1080 px wide).
+fn label_rows(marks: &[Mark], xs: &std::ops::Range<f64>) -> Vec<(usize, bool)> {
+    let per_px = (xs.end - xs.start) / PLOT_PX;
+    let mut placed: Vec<(usize, f64, f64)> = Vec::new();
+    marks
+        .iter()
+        .map(|m| {
+            let width = (8.5 * m.label.chars().count() as f64 + 6.0) * per_px;
+            let left = m.x + width > xs.end;
+            let (from, to) = if left {
+                (m.x - width, m.x)
+            } else {
+                (m.x, m.x + width)
+            };
+            let row = (0..)
+                .find(|row| {
+                    !placed
+                        .iter()
+                        .any(|(r, a, b)| r == row && from < *b && to > *a)
+                })
+                .unwrap_or(0);
+            placed.push((row, from, to));
+            (row, left)
+        })
+        .collect()
+}
+
+/// One panel of `figure`: its lines (coloured from `first_colour` on), the figure's
+/// spans and marks, the marks' labels on the top panel, the x label on the bottom one.
+fn draw_panel(
+    area: &Area,
+    figure: &Figure,
+    panel: &Panel,
+    first_colour: usize,
+    bottom: bool,
+) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Display| e.to_string();
+    let xs = range(
+        figure
+            .series
+            .iter()
+            .chain(figure.below.iter().flat_map(|b| &b.series))
+            .flat_map(|s| s.points.iter().map(|p| p.0))
+            .chain(figure.marks.iter().map(|m| m.x))
+            .chain(figure.spans.iter().flat_map(|s| [s.from, s.to])),
+    );
+    let ys = range(
+        panel
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1)),
+    );
+    let (y_lo, y_hi) = (ys.start, ys.end);
+    // The marks' labels go in a strip above the top panel, on as many rows as keep
+    // them apart.
+    let label_top = !figure.marks.is_empty() && (figure.below.is_none() || !bottom);
+    let rows = if label_top {
+        label_rows(&figure.marks, &xs)
+    } else {
+        Vec::new()
+    };
+    let strip = rows
+        .iter()
+        .map(|(r, _)| r)
+        .max()
+        .map_or(0, |r| (r + 1) as u32 * MARK_ROW_PX);
+    let mut chart = ChartBuilder::on(area)
+        .margin(16)
+        .margin_top(16 + strip)
+        .x_label_area_size(if bottom { 56 } else { 24 })
+        .y_label_area_size(90)
+        .build_cartesian_2d(xs.clone(), ys)
+        .map_err(|e| err(&e))?;
+    let names = &figure.x_names;
+    let name_of = |x: &f64| {
+        let k = x.round();
+        if names.is_empty() {
+            format!("{x}")
+        } else if (x - k).abs() < 1e-6 && k >= 1.0 && (k as usize) <= names.len() {
+            names[k as usize - 1].clone()
+        } else {
+            String::new()
+        }
+    };
+    let mut mesh = chart.configure_mesh();
+    if !names.is_empty() {
+        mesh.x_labels(4 * names.len() + 1)
+            .x_label_formatter(&name_of);
+    }
+    if bottom {
+        mesh.x_desc(&figure.x_label);
+    }
+    // As many decimals as the range needs: no "120000.0", no "0.30000000000000004".
+    let decimals = (2.0 - (y_hi - y_lo).log10().floor()).clamp(0.0, 6.0) as usize;
+    let y_format = |y: &f64| format!("{y:.decimals$}");
+    mesh.y_label_formatter(&y_format);
+    mesh.y_desc(&panel.y_label)
+        .label_style(("sans-serif", 17))
+        .axis_desc_style(("sans-serif", 19))
+        .light_line_style(RGBColor(235, 235, 235));
+    mesh.draw().map_err(|e| err(&e))?;
+    // Spans behind everything, one colour and one legend entry per name.
+    let min_width = 0.003 * (xs.end - xs.start);
+    let mut span_names: Vec<&str> = Vec::new();
+    for span in &figure.spans {
+        let seen = span_names.iter().position(|n| *n == span.name);
+        let k = seen.unwrap_or(span_names.len());
+        if seen.is_none() {
+            span_names.push(&span.name);
+        }
+        let colour = SPAN_PALETTE[k % SPAN_PALETTE.len()].mix(0.45);
+        let half = 0.5 * (min_width - (span.to - span.from)).max(0.0);
+        let rect = Rectangle::new(
+            [(span.from - half, y_lo), (span.to + half, y_hi)],
+            colour.filled(),
+        );
+        let drawn = chart
+            .draw_series(std::iter::once(rect))
+            .map_err(|e| err(&e))?;
+        if seen.is_none() {
+            drawn.label(&span.name).legend(move |(x, y)| {
+                Rectangle::new([(x, y - 6), (x + 24, y + 6)], colour.filled())
+            });
+        }
+    }
+    let grey = RGBColor(110, 110, 110);
+    for mark in &figure.marks {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(mark.x, y_lo), (mark.x, y_hi)],
+                grey.stroke_width(1),
+            )))
+            .map_err(|e| err(&e))?;
+    }
+    for (mark, (row, left)) in figure.marks.iter().zip(&rows) {
+        // The chart's pixels are the backend's; the area draws from its own corner.
+        let (base_x, base_y) = area.get_base_pixel();
+        let (px, top) = chart.backend_coord(&(mark.x, y_hi));
+        let (px, top) = (px - base_x, top - base_y);
+        let y = top - strip as i32 + *row as i32 * MARK_ROW_PX as i32;
+        let width = (8.5 * mark.label.chars().count() as f64) as i32;
+        let x = if *left { px - width - 3 } else { px + 2 };
+        area.draw(&Text::new(
+            mark.label.clone(),
+            (x, y),
+            ("sans-serif", 15).into_font().color(&grey),
+        ))
+        .map_err(|e| err(&e))?;
+    }
+    for (k, s) in panel.series.iter().enumerate() {
+        let k = k + first_colour;
+        let color = PALETTE[k % PALETTE.len()];
+        let legend = move |(x, y): (i32, i32)| {
+            PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+        };
+        if s.width == 0 {
+            // Hollow and large first, filled and small after: both stay visible
+            // where they coincide.
+            let style = if k == 0 {
+                color.stroke_width(2)
+            } else {
+                color.filled()
+            };
+            let size = if k == 0 { 10 } else { 5 };
+            chart
+                .draw_series(s.points.iter().map(|&p| Circle::new(p, size, style)))
+                .map_err(|e| err(&e))?
+                .label(&s.name)
+                .legend(legend);
+        } else {
+            chart
+                .draw_series(LineSeries::new(
+                    s.points.iter().copied(),
+                    color
+                        .mix(if s.width > 2 { 0.45 } else { 1.0 })
+                        .stroke_width(s.width),
+                ))
+                .map_err(|e| err(&e))?
+                .label(&s.name)
+                .legend(legend);
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 17))
+        .draw()
+        .map_err(|e| err(&e))?;
+    Ok(())
 }
 
 /// The thesis's units for a sensor axis: mm/s² for accelerations, °/s for rates.
@@ -239,6 +426,7 @@ fn axis_figure(study: &Study, axis: usize, file: String, title: String) -> Figur
             }),
         ],
         x_names: Vec::new(),
+        ..Default::default()
     }
 }
 
@@ -340,6 +528,7 @@ fn encoder_figures(model: &RigModel, study: &Study) -> Vec<Figure> {
                     line("simulated encoder", 2, &|s| s.report.position[joint]),
                 ],
                 x_names: Vec::new(),
+                ..Default::default()
             }
         })
         .collect()
@@ -387,6 +576,7 @@ pub fn chapter2_figures(model: &RigModel) -> Vec<Figure> {
                 Series::line("twin", points(true), 0),
             ],
             x_names: symbols,
+            ..Default::default()
         });
     }
     let samples = regress::case3_samples(model, 257);
@@ -426,6 +616,7 @@ pub fn chapter2_figures(model: &RigModel) -> Vec<Figure> {
                 2,
             )],
             x_names: Vec::new(),
+            ..Default::default()
         });
     }
     out
@@ -461,6 +652,7 @@ pub fn chapter3_figures(cases: &[regress::Chapter3Case]) -> Vec<Figure> {
             y_label: "plate-centre change (mm)".into(),
             series: (0..3).map(coordinate).collect(),
             x_names: Vec::new(),
+            ..Default::default()
         });
         for axis in 0..3 {
             let label = ["px", "py", "pz"][axis];
@@ -476,6 +668,7 @@ pub fn chapter3_figures(cases: &[regress::Chapter3Case]) -> Vec<Figure> {
                 y_label: format!("{} change (mm)", ["Px", "Py", "Pz"][axis]),
                 series: vec![coordinate(axis)],
                 x_names: Vec::new(),
+                ..Default::default()
             });
         }
     }
@@ -491,18 +684,36 @@ pub fn render_all(figures: &[Figure], dir: &Path) -> Result<Vec<PathBuf>, PlotEr
     figures.iter().map(|f| render(f, dir)).collect()
 }
 
-/// A rehearsal's figures, one per sensor axis: the flight's signal, what the rig is
-/// commanded to produce at the sensor (full physics of the cue), and the rig's record,
-/// each less the rig's reading at rest (the pad's 1 g), in the thesis's units; events
-/// marked in the title.
+/// A rehearsal's figures. One per sensor axis (`rehearsal_<axis>.png`): above, the
+/// flight's signal on its own scale; below, what the rig is commanded to produce at the
+/// sensor (full physics of the cue) and the rig's record, each less the rig's reading at
+/// rest (the pad's 1 g), in the thesis's units; the flight's events as labelled lines,
+/// the stretches in which a bound held the cue shaded and named. And the whole flight
+/// (`rehearsal_flight.png`): the specific force along the rocket and the spin rate, the
+/// window played shaded.
 pub fn rehearsal_figures(r: &crate::study::rehearse::Rehearsal) -> Vec<Figure> {
     let s = &r.study;
-    let events: Vec<String> = r
+    let marks: Vec<Mark> = r
         .events
         .iter()
-        .map(|(n, _, rig)| format!("{n} at {rig:.2} s"))
+        .map(|(name, _, rig_s)| Mark {
+            x: *rig_s,
+            label: name.clone(),
+        })
         .collect();
-    (0..6)
+    let spans: Vec<Span> = r
+        .bounds
+        .iter()
+        .flat_map(|b| {
+            b.stretches.iter().map(|[from, to]| Span {
+                from: *from,
+                to: *to,
+                name: b.name.to_string(),
+            })
+        })
+        .collect();
+    let source = r.flight.source.rsplit('/').next().unwrap_or("").to_string();
+    let mut figures: Vec<Figure> = (0..6)
         .map(|c| {
             let (scale, unit) = thesis_unit(c);
             let g = s.static_reading[c];
@@ -510,46 +721,94 @@ pub fn rehearsal_figures(r: &crate::study::rehearse::Rehearsal) -> Vec<Figure> {
             Figure {
                 file: format!("rehearsal_{}.png", AXES[c]),
                 title: format!(
-                    "rehearsal {}: {}{}",
-                    AXES[c],
-                    r.flight.source.rsplit('/').next().unwrap_or(""),
-                    if events.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" ({})", events.join(", "))
-                    }
+                    "rehearsal of {source}, {}: the flight above, the rig below",
+                    AXES[c]
                 ),
                 x_label: "rig time (s)".into(),
-                y_label: format!("{} less rest ({unit})", AXES[c]),
-                series: vec![
-                    Series::line(
-                        "in flight",
-                        times
-                            .clone()
-                            .zip(&r.flight_signal)
-                            .map(|(t, v)| (t, scale * (v[c] - g)))
-                            .collect(),
-                        2,
-                    ),
-                    Series::line(
-                        "recorded on the rig",
-                        s.rows
-                            .iter()
-                            .map(|row| (row.time_s, scale * (row.recorded[c] - g)))
-                            .collect(),
-                        1,
-                    ),
-                    Series::line(
-                        "the cue at the sensor (full physics)",
-                        s.rows
-                            .iter()
-                            .map(|row| (row.time_s, scale * (row.physics[c] - g)))
-                            .collect(),
-                        4,
-                    ),
-                ],
-                x_names: Vec::new(),
+                y_label: format!("in flight ({unit})"),
+                series: vec![Series::line(
+                    format!("{} in flight, less the pad's reading", AXES[c]),
+                    times
+                        .zip(&r.flight_signal)
+                        .map(|(t, v)| (t, scale * (v[c] - g)))
+                        .collect(),
+                    2,
+                )],
+                below: Some(Panel {
+                    y_label: format!("on the rig ({unit})"),
+                    series: vec![
+                        Series::line(
+                            "recorded on the rig, less rest",
+                            s.rows
+                                .iter()
+                                .map(|row| (row.time_s, scale * (row.recorded[c] - g)))
+                                .collect(),
+                            1,
+                        ),
+                        Series::line(
+                            format!("the cue at the sensor (scaled by {:.3})", r.cue.scale),
+                            s.rows
+                                .iter()
+                                .map(|row| (row.time_s, scale * (row.physics[c] - g)))
+                                .collect(),
+                            4,
+                        ),
+                    ],
+                }),
+                marks: marks.clone(),
+                spans: spans.clone(),
+                ..Default::default()
             }
         })
-        .collect()
+        .collect();
+    figures.push(flight_overview(r, &source));
+    figures
+}
+
+/// The whole flight: specific force along the rocket (g) and spin rate (°/s) against
+/// flight time, its events, the window played shaded.
+fn flight_overview(r: &crate::study::rehearse::Rehearsal, source: &str) -> Figure {
+    let f = &r.flight;
+    let g = crate::units::STANDARD_GRAVITY;
+    let points = |value: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
+        (0..f.time_s.len())
+            .map(|k| (f.time_s[k], value(k)))
+            .filter(|p| p.1.is_finite())
+            .collect()
+    };
+    let start = r.cue.samples.first().map_or(0.0, |s| s.flight_time_s);
+    let end = r.cue.samples.last().map_or(start, |s| s.flight_time_s);
+    Figure {
+        file: "rehearsal_flight.png".into(),
+        title: format!("{source}: the whole flight, the window played shaded"),
+        x_label: "flight time (s)".into(),
+        y_label: "along the rocket (g)".into(),
+        series: vec![Series::line(
+            "specific force along the rocket",
+            points(&|k| f.specific_force_m_s2[k].x / g),
+            2,
+        )],
+        below: Some(Panel {
+            y_label: "spin (°/s)".into(),
+            series: vec![Series::line(
+                "roll rate (spin)",
+                points(&|k| f.rate_rad_s[k].x.to_degrees()),
+                2,
+            )],
+        }),
+        marks: f
+            .events
+            .iter()
+            .map(|(name, t)| Mark {
+                x: *t,
+                label: name.clone(),
+            })
+            .collect(),
+        spans: vec![Span {
+            from: start,
+            to: end,
+            name: format!("played: {start:.2}–{end:.2} s"),
+        }],
+        ..Default::default()
+    }
 }

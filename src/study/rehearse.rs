@@ -38,7 +38,9 @@ pub struct AxisRehearsal {
 /// A limit that bound the cue, and when.
 #[derive(Clone, Debug, Serialize)]
 pub struct Bound {
-    /// Which limit.
+    /// Which limit, in a word or two (for a legend).
+    pub name: &'static str,
+    /// Which limit, with its value and key.
     pub limit: String,
     /// Rig time it first bound (s).
     pub from_s: f64,
@@ -46,6 +48,8 @@ pub struct Bound {
     pub to_s: f64,
     /// Fraction of the window it bound.
     pub fraction: f64,
+    /// The stretches in which it bound, [from, to] in rig time (s).
+    pub stretches: Vec<[f64; 2]>,
 }
 
 /// A rehearsed flight.
@@ -209,23 +213,34 @@ fn axis_rehearsals(
 fn bounds(cue: &Cue, params: &cueing::Params) -> Vec<Bound> {
     let mut bounds = Vec::new();
     let window = cue.samples.len().max(1) as f64;
-    let mut note = |limit: String, flag: &dyn Fn(&cueing::CueSample) -> bool| {
-        let hits: Vec<f64> = cue
-            .samples
-            .iter()
-            .filter(|s| flag(s))
-            .map(|s| s.time_s)
-            .collect();
-        if let (Some(&from_s), Some(&to_s)) = (hits.first(), hits.last()) {
-            bounds.push(Bound {
-                limit,
-                from_s,
-                to_s,
-                fraction: hits.len() as f64 / window,
-            });
-        }
-    };
+    let mut note =
+        |name: &'static str, limit: String, flag: &dyn Fn(&cueing::CueSample) -> bool| {
+            let mut stretches: Vec<[f64; 2]> = Vec::new();
+            let mut hits = 0usize;
+            let mut previous = false;
+            for s in &cue.samples {
+                let bound = flag(s);
+                match (bound, previous, stretches.last_mut()) {
+                    (true, true, Some(last)) => last[1] = s.time_s,
+                    (true, _, _) => stretches.push([s.time_s, s.time_s]),
+                    _ => {}
+                }
+                hits += usize::from(bound);
+                previous = bound;
+            }
+            if let (Some(first), Some(last)) = (stretches.first(), stretches.last()) {
+                bounds.push(Bound {
+                    name,
+                    limit,
+                    from_s: first[0],
+                    to_s: last[1],
+                    fraction: hits as f64 / window,
+                    stretches,
+                });
+            }
+        };
     note(
+        "tilt rate limit",
         format!(
             "tilt rate {:.1} °/s (cueing.tilt_rate_limit_deg_s)",
             params.tilt_rate_limit_rad_s.to_degrees()
@@ -233,6 +248,7 @@ fn bounds(cue: &Cue, params: &cueing::Params) -> Vec<Bound> {
         &|s| s.tilt_rate_limited,
     );
     note(
+        "tilt limit",
         format!(
             "tilt {:.1}° (cueing.tilt_limit_deg)",
             params.tilt_limit_rad.to_degrees()
@@ -240,14 +256,18 @@ fn bounds(cue: &Cue, params: &cueing::Params) -> Vec<Bound> {
         &|s| s.tilt_limited,
     );
     note(
+        "force clip",
         "scaled specific force (cueing.specific_force_limit_m_s2)".into(),
         &|s| s.clipped_force,
     );
-    note("scaled rate (cueing.rate_limit_deg_s)".into(), &|s| {
-        s.clipped_rate
-    });
+    note(
+        "rate clip",
+        "scaled rate (cueing.rate_limit_deg_s)".into(),
+        &|s| s.clipped_rate,
+    );
     if let Some((why, from_s, to_s)) = &cue.bound_by {
         bounds.push(Bound {
+            name: "rig's limit",
             limit: format!(
                 "the rig's own limit: the cue is scaled by {:.3}, above which {why}",
                 cue.scale
@@ -255,6 +275,7 @@ fn bounds(cue: &Cue, params: &cueing::Params) -> Vec<Bound> {
             from_s: *from_s,
             to_s: *to_s,
             fraction: (to_s - from_s) / cue.profile.duration_s.max(f64::MIN_POSITIVE),
+            stretches: vec![[*from_s, *to_s]],
         });
     }
     bounds.sort_by(|a, b| a.from_s.total_cmp(&b.from_s));
