@@ -147,3 +147,54 @@ fn regress_plots_draw_chapters_2_and_3() {
         png_size(&dir.join(n));
     }
 }
+
+/// A rehearsal's figures (issue #17): per axis the flight on a panel of its own above
+/// the cue and the record (the flight's 128 m/s² must not flatten the rig's 1 m/s²),
+/// the window's events as labelled lines, each bound's stretches shaded and named;
+/// and the whole flight with the window played. Real PNGs of the documented size.
+#[test]
+fn rehearsal_figures_show_the_flight_and_the_rig_each_on_its_own_scale() {
+    let model = common::sp100d();
+    let base = Scenario::load(common::repo_path("scenarios/rehearse.toml")).unwrap();
+    let flight = twin::flight::Flight::load(
+        common::repo_path("assets/flights/sample_openrocket.csv"),
+        Default::default(),
+    )
+    .unwrap();
+    let r = twin::study::rehearse::run(&model, flight, &base, 0.0).unwrap();
+    let figures = plots::rehearsal_figures(&r);
+    let names: Vec<&str> = figures.iter().map(|f| f.file.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "rehearsal_ax.png",
+            "rehearsal_ay.png",
+            "rehearsal_az.png",
+            "rehearsal_wx.png",
+            "rehearsal_wy.png",
+            "rehearsal_wz.png",
+            "rehearsal_flight.png"
+        ]
+    );
+    let peak = |s: &plots::Series| s.points.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
+    let az = &figures[2];
+    assert!(az.series[0].name.contains("in flight"));
+    let below = az.below.as_ref().expect("the rig on a panel of its own");
+    assert!(below.series[0].name.contains("recorded on the rig"));
+    assert!(below.series[1].name.contains("the cue at the sensor"));
+    // The flight's boost is two orders of magnitude above what the rig plays.
+    assert!(peak(&az.series[0]) > 20.0 * peak(&below.series[1]));
+    assert_eq!(az.marks.len(), r.events.len());
+    assert!(az.marks.iter().any(|m| m.label == "BURNOUT"));
+    for b in &r.bounds {
+        assert!(az.spans.iter().any(|s| s.name == b.name), "{}", b.name);
+    }
+    let overview = &figures[6];
+    assert_eq!(overview.x_label, "flight time (s)");
+    assert!(overview.spans[0].name.starts_with("played: 0.50–3.00 s"));
+    assert_eq!(overview.marks.len(), r.flight.events.len());
+    let dir = scratch("rehearsal");
+    for path in plots::render_all(&figures, &dir).unwrap() {
+        assert_eq!(png_size(&path), (1200, 700));
+    }
+}

@@ -81,7 +81,7 @@ fn scratch(name: &str) -> std::path::PathBuf {
 fn the_recording_holds_the_rig_the_sensor_and_the_study() {
     let (model, scenario, s) = short_mixed6();
     let path = scratch("content").join("short.rrd");
-    recording::write(&path, &model, &scenario, &s, None).unwrap();
+    recording::write(&path, &model, &scenario, &s).unwrap();
     // Only the recording: its partial file was renamed.
     let files: Vec<_> = std::fs::read_dir(path.parent().unwrap())
         .unwrap()
@@ -168,9 +168,9 @@ fn the_recording_holds_the_rig_the_sensor_and_the_study() {
 fn the_same_seed_gives_the_same_recording() {
     let dir = scratch("seed");
     let (model, scenario, s) = short_mixed6();
-    recording::write(&dir.join("a.rrd"), &model, &scenario, &s, None).unwrap();
+    recording::write(&dir.join("a.rrd"), &model, &scenario, &s).unwrap();
     let (_, _, again) = short_mixed6();
-    recording::write(&dir.join("b.rrd"), &model, &scenario, &again, None).unwrap();
+    recording::write(&dir.join("b.rrd"), &model, &scenario, &again).unwrap();
     let (a, b) = (decode(&dir.join("a.rrd")), decode(&dir.join("b.rrd")));
     assert_eq!(
         a.keys().collect::<BTreeSet<_>>(),
@@ -181,10 +181,37 @@ fn the_same_seed_gives_the_same_recording() {
     }
 }
 
-/// A rehearsal's recording carries the flight's signal beside the record on every
-/// sensor axis, and the flight's events at their rig times.
+/// Every text of the recording's blueprint (view and container names, origins), as
+/// rerun's decoder reads it.
+fn blueprint_text(path: &Path) -> String {
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let mut out = String::new();
+    for msg in DecoderApp::decode_eager(file).unwrap() {
+        let LogMsg::ArrowMsg(store, arrow) = msg.unwrap() else {
+            continue;
+        };
+        if store.kind() != rerun::StoreKind::Blueprint {
+            continue;
+        }
+        let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
+        for column in chunk.components().0.values() {
+            let list = &column.list_array;
+            for k in 0..list.len() {
+                if list.is_valid(k) {
+                    out += &format!("{:?}\n", list.value(k));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// A rehearsal's recording (issue #17): per sensor axis the flight, the cue at the
+/// sensor and the record, each named as such; the flight's events and the bounds'
+/// stretches on the timeline; the verdict as text; and a blueprint of its own whose
+/// panels say so, not the study's.
 #[test]
-fn a_rehearsal_recording_shows_the_flight_beside_the_rig() {
+fn a_rehearsal_recording_shows_the_flight_the_cue_and_the_record() {
     let model = common::sp100d();
     let base = Scenario::load(common::repo_path("scenarios/rehearse.toml")).unwrap();
     let flight = twin::flight::Flight::load(
@@ -193,26 +220,83 @@ fn a_rehearsal_recording_shows_the_flight_beside_the_rig() {
     )
     .unwrap();
     let r = twin::study::rehearse::run(&model, flight, &base, FRAMES_PER_S).unwrap();
-    let reference = recording::Reference {
-        label: "flight".into(),
-        times_s: r.study.rows.iter().map(|row| row.time_s).collect(),
-        values: r.flight_signal.clone(),
-        events: r.events.iter().map(|(n, _, t)| (n.clone(), *t)).collect(),
-        report_markdown: r.markdown(),
-    };
     assert_eq!(r.events.len(), 1, "BURNOUT is the one event in 0.5–3.0 s");
     let path = scratch("rehearsal").join("rehearsal.rrd");
-    recording::write(&path, &model, &r.scenario, &r.study, Some(&reference)).unwrap();
+    recording::write_rehearsal(&path, &model, &r).unwrap();
     let content = decode(&path);
     for axis in study::AXES {
-        assert_eq!(
-            rows(&content, &format!("/imu/{axis}/flight"), "Scalars:scalars"),
-            r.study.rows.len()
-        );
+        for (part, name) in [
+            ("flight", "in flight"),
+            ("cue", "the cue at the sensor"),
+            ("recorded", "recorded on the rig"),
+        ] {
+            let entity = format!("/rehearsal/{axis}/{part}");
+            assert_eq!(
+                rows(&content, &entity, "Scalars:scalars"),
+                r.study.rows.len()
+            );
+            assert!(
+                content[&entity].iter().any(|(_, _, v)| v.contains(name)),
+                "{entity} is named `{name}`"
+            );
+        }
+        assert!(!content.contains_key(&format!("/imu/{axis}/thesis")));
     }
     let events = &content["/events"];
     assert!(
         events.iter().any(|(_, _, v)| v.contains("BURNOUT")),
         "{events:?}"
     );
+    for b in &r.bounds {
+        assert!(
+            events
+                .iter()
+                .any(|(_, _, v)| v.contains(&format!("{} holds the cue", b.name))),
+            "{}",
+            b.name
+        );
+        assert!(content.contains_key(&format!(
+            "/bounds/{}",
+            b.name.replace(' ', "_").replace('\'', "")
+        )));
+    }
+    assert!(
+        content["/verdict"]
+            .iter()
+            .any(|(_, _, v)| v.contains("cannot reproduce"))
+    );
+    assert!(!content.contains_key("/budget/ax/total"));
+    let panels = blueprint_text(&path);
+    for name in [
+        "rig (simulated) and command (ghost)",
+        "verdict",
+        "events and bounds",
+        "flight and rig",
+        "ax: in flight",
+        "wz: the cue at the sensor and the record",
+        "bounds active (1: holding the cue)",
+        "report",
+    ] {
+        assert!(panels.contains(name), "no panel `{name}`");
+    }
+    assert!(!panels.contains("thesis, recorded, physics"));
+}
+
+/// The study's recording keeps its own panels (the sensor against the thesis, the
+/// budget), none of the rehearsal's.
+#[test]
+fn a_study_recording_has_the_study_panels() {
+    let (model, scenario, s) = short_mixed6();
+    let path = scratch("study-panels").join("short.rrd");
+    recording::write(&path, &model, &scenario, &s).unwrap();
+    let panels = blueprint_text(&path);
+    for name in [
+        "ax: thesis, recorded, physics",
+        "sensor vs thesis",
+        "error budget",
+        "report",
+    ] {
+        assert!(panels.contains(name), "no panel `{name}`");
+    }
+    assert!(!panels.contains("in flight"));
 }

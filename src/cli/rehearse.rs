@@ -70,19 +70,8 @@ pub fn rehearse_cmd(
         )?;
     }
     if let Some(file) = &rrd {
-        let reference = twin::output::recording::Reference {
-            label: "flight".into(),
-            times_s: r.study.rows.iter().map(|row| row.time_s).collect(),
-            values: r.flight_signal.clone(),
-            events: r
-                .events
-                .iter()
-                .map(|(name, _, rig_s)| (name.clone(), *rig_s))
-                .collect(),
-            report_markdown: r.markdown(),
-        };
         let staged = run.locate(file);
-        twin::output::recording::write(&staged, model, &r.scenario, &r.study, Some(&reference))?;
+        twin::output::recording::write_rehearsal(&staged, model, &r)?;
         println!("recording {}", file.display());
     }
     let dir = run.finish(report::rehearsal_json(&r, &base))?;

@@ -60,7 +60,7 @@ pub fn scenario_cmd(
     if let Some(file) = &rrd {
         let started = std::time::Instant::now();
         let staged = run.locate(file);
-        twin::output::recording::write(&staged, model, &scenario, &study, None)?;
+        twin::output::recording::write(&staged, model, &scenario, &study)?;
         println!(
             "recording {} ({:.1} MB, {:.2} s)",
             file.display(),

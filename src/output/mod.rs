@@ -6,3 +6,13 @@ pub mod plots;
 pub mod recording;
 pub mod report;
 pub mod run_dir;
+
+/// The thesis's units for a sensor axis ([`crate::study::AXES`] order): mm/s² for
+/// accelerations, °/s for rates, and the factor from SI.
+pub fn thesis_unit(axis: usize) -> (f64, &'static str) {
+    if axis < 3 {
+        (1e3, "mm/s²")
+    } else {
+        (1f64.to_degrees(), "°/s")
+    }
+}

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use super::thesis_unit;
 use crate::model::RigModel;
 use crate::scenario::Scenario;
 use crate::study::regress;
@@ -384,15 +385,6 @@ fn draw_panel(
         .draw()
         .map_err(|e| err(&e))?;
     Ok(())
-}
-
-/// The thesis's units for a sensor axis: mm/s² for accelerations, °/s for rates.
-fn thesis_unit(axis: usize) -> (f64, &'static str) {
-    if axis < 3 {
-        (1e3, "mm/s²")
-    } else {
-        (1f64.to_degrees(), "°/s")
-    }
 }
 
 /// One sensor axis of a study: the thesis's expectation, the record (static 1 g

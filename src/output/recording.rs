@@ -15,8 +15,18 @@
 //! - `/fidelity/closure_gap/<closure>` (µm);
 //! - `/budget/<axis>/<source>`: each source's contribution, a level over the run;
 //! - `/report`: the summary, the budget and the conclusions as markdown;
-//! - with a [`Reference`] (a rehearsed flight): `/imu/<axis>/<label>` beside the
-//!   record, and its events as text at their times on `/events`.
+//!
+//! A rehearsal's recording ([`write_rehearsal`]) has the rig, the joints and efforts,
+//! and instead of the study's sensor and budget:
+//! - `/rehearsal/<axis>/{flight, cue, recorded}`: the flight's signal at the sensor,
+//!   the cue at the sensor (full physics of the cued profile) and the rig's record,
+//!   each less the rig's reading at rest, in mm/s² or °/s;
+//! - `/events`: the flight's events and each bound's stretches (where it starts
+//!   holding the cue, a warning, and where it releases it) as text at their rig times;
+//! - `/bounds/<name>`: each bound as a level, 1 while it holds the cue;
+//! - `/verdict` and `/report`: what the rehearsal verifies and cannot, as markdown.
+//!
+//! Each opens with a blueprint of its own.
 //!
 //! Time series go in columns (`send_columns`), so that logging adds little to the run.
 
@@ -30,32 +40,18 @@ use rerun::blueprint::{
 };
 use rerun::{RecordingStream, TimeColumn};
 
+use super::thesis_unit;
 use crate::model::RigModel;
 use crate::model::kinematics::Pose;
 use crate::pipeline::profile;
 use crate::scenario::Scenario;
+use crate::study::rehearse::Rehearsal;
 use crate::study::{AXES, Source, Study};
 
 /// The timeline of every entity.
 pub const SIM_TIME: &str = "sim_time";
 /// 3D frames per second of simulated time.
 pub const FRAMES_PER_S: f64 = 60.0;
-
-/// A signal to show beside the rig's record on every sensor axis (a flight's, say):
-/// per time, the six readings in sensor axes, SI, as the record has them (1 g included).
-#[derive(Clone, Debug)]
-pub struct Reference {
-    /// Its name, the last part of its entity path (`/imu/<axis>/<label>`).
-    pub label: String,
-    /// Times (s).
-    pub times_s: Vec<f64>,
-    /// Readings, [`AXES`] order.
-    pub values: Vec<[f64; 6]>,
-    /// Named moments on the same timeline (a flight's events), logged to `/events`.
-    pub events: Vec<(String, f64)>,
-    /// The report to show instead of the study's (markdown).
-    pub report_markdown: String,
-}
 
 /// The recording could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -211,72 +207,44 @@ fn log_visual(
     }
 }
 
-/// The layout the viewer opens with: the rig and the report on the left; on the right,
-/// tabs of the sensor against the thesis, the joints, the budget, and efforts with the
-/// loop's closure.
-fn blueprint(model: &RigModel, events: bool) -> Blueprint {
-    let grid = |name: &str, views: Vec<ContainerLike>| {
-        ContainerLike::from(Grid::new(views).with_grid_columns(2).with_name(name))
-    };
-    let series = |name: String, origin: String| {
-        ContainerLike::from(TimeSeriesView::new(name).with_origin(origin))
-    };
-    let imu = AXES
-        .iter()
-        .map(|a| {
-            series(
-                format!("{a}: thesis, recorded, physics"),
-                format!("/imu/{a}"),
-            )
-        })
-        .collect();
+fn grid(name: &str, views: Vec<ContainerLike>) -> ContainerLike {
+    ContainerLike::from(Grid::new(views).with_grid_columns(2).with_name(name))
+}
+
+fn series_view(name: impl Into<String>, origin: impl Into<String>) -> ContainerLike {
+    ContainerLike::from(TimeSeriesView::new(name.into()).with_origin(origin.into()))
+}
+
+fn rig_view() -> ContainerLike {
+    ContainerLike::from(
+        Spatial3DView::new("rig (simulated) and command (ghost)")
+            .with_origin("/")
+            .with_contents(["+ /rig/**"]),
+    )
+}
+
+/// The joints' set-points and encoders, then the efforts with the loop's closure.
+fn joint_tabs(model: &RigModel) -> [ContainerLike; 2] {
     let joints = model
         .legs
         .iter()
         .flat_map(|l| [&l.prismatic.joint, &l.active.joint])
-        .map(|j| series(j.clone(), format!("/joints/{j}")))
+        .map(|j| series_view(j.clone(), format!("/joints/{j}")))
         .collect();
-    let budget = AXES
-        .iter()
-        .map(|a| series(format!("{a}: error budget"), format!("/budget/{a}")))
-        .collect();
-    let root = Horizontal::new([
+    [
+        grid("joints", joints),
         ContainerLike::from(
-            Vertical::new(
-                [
-                    ContainerLike::from(
-                        Spatial3DView::new("rig (simulated) and command (ghost)")
-                            .with_origin("/")
-                            .with_contents(["+ /rig/**"]),
-                    ),
-                    ContainerLike::from(TextDocumentView::new("report").with_origin("/report")),
-                ]
-                .into_iter()
-                .chain(events.then(|| {
-                    ContainerLike::from(TextLogView::new("events").with_origin("/events"))
-                }))
-                .collect::<Vec<_>>(),
-            )
-            .with_row_shares(if events {
-                vec![3.0, 2.0, 1.0]
-            } else {
-                vec![3.0, 2.0]
-            }),
+            Vertical::new([
+                series_view("actuator efforts", "/efforts"),
+                series_view("loop-closure gap", "/fidelity"),
+            ])
+            .with_name("efforts and closures"),
         ),
-        ContainerLike::from(Tabs::new([
-            grid("sensor vs thesis", imu),
-            grid("joints", joints),
-            grid("error budget", budget),
-            ContainerLike::from(
-                Vertical::new([
-                    series("actuator efforts".into(), "/efforts".into()),
-                    series("loop-closure gap".into(), "/fidelity".into()),
-                ])
-                .with_name("efforts and closures"),
-            ),
-        ])),
-    ])
-    .with_column_shares([1.0, 1.4]);
+    ]
+}
+
+/// The panels around the layout: all collapsed but the time panel's timeline.
+fn framed(root: impl Into<ContainerLike>) -> Blueprint {
     Blueprint::new(root)
         .with_auto_views(false)
         .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
@@ -286,6 +254,89 @@ fn blueprint(model: &RigModel, events: bool) -> Blueprint {
                 .with_timeline(SIM_TIME)
                 .with_state(PanelState::Collapsed),
         )
+}
+
+/// The layout a study's recording opens with: the rig and the report on the left; on
+/// the right, tabs of the sensor against the thesis, the joints, the budget, and
+/// efforts with the loop's closure.
+fn blueprint(model: &RigModel) -> Blueprint {
+    let imu = AXES
+        .iter()
+        .map(|a| {
+            series_view(
+                format!("{a}: thesis, recorded, physics"),
+                format!("/imu/{a}"),
+            )
+        })
+        .collect();
+    let budget = AXES
+        .iter()
+        .map(|a| series_view(format!("{a}: error budget"), format!("/budget/{a}")))
+        .collect();
+    let [joints, efforts] = joint_tabs(model);
+    let left = Vertical::new([
+        rig_view(),
+        ContainerLike::from(TextDocumentView::new("report").with_origin("/report")),
+    ])
+    .with_row_shares([3.0, 2.0]);
+    let right = Tabs::new([
+        grid("sensor vs thesis", imu),
+        joints,
+        grid("error budget", budget),
+        efforts,
+    ]);
+    framed(
+        Horizontal::new([ContainerLike::from(left), ContainerLike::from(right)])
+            .with_column_shares([1.0, 1.4]),
+    )
+}
+
+/// The layout a rehearsal's recording opens with: the rig, the verdict and the
+/// timeline of events and bounds on the left; on the right, per sensor axis the flight
+/// above the cue at the sensor and the record (each on its own scale), the bounds over
+/// time, the report, the joints, and efforts with the loop's closure.
+fn rehearsal_blueprint(model: &RigModel) -> Blueprint {
+    let axes: Vec<ContainerLike> = AXES
+        .iter()
+        .map(|a| {
+            ContainerLike::from(
+                Vertical::new([
+                    series_view(format!("{a}: in flight"), format!("/rehearsal/{a}/flight")),
+                    ContainerLike::from(
+                        TimeSeriesView::new(format!("{a}: the cue at the sensor and the record"))
+                            .with_origin(format!("/rehearsal/{a}"))
+                            .with_contents([
+                                format!("+ /rehearsal/{a}/cue"),
+                                format!("+ /rehearsal/{a}/recorded"),
+                            ]),
+                    ),
+                ])
+                .with_name(*a),
+            )
+        })
+        .collect();
+    let [joints, efforts] = joint_tabs(model);
+    let left = Vertical::new([
+        rig_view(),
+        ContainerLike::from(TextDocumentView::new("verdict").with_origin("/verdict")),
+        ContainerLike::from(TextLogView::new("events and bounds").with_origin("/events")),
+    ])
+    .with_row_shares([3.0, 1.5, 1.5]);
+    let right = Tabs::new([
+        ContainerLike::from(
+            Grid::new(axes)
+                .with_grid_columns(3)
+                .with_name("flight and rig"),
+        ),
+        series_view("bounds active (1: holding the cue)", "/bounds"),
+        ContainerLike::from(TextDocumentView::new("report").with_origin("/report")),
+        joints,
+        efforts,
+    ]);
+    framed(
+        Horizontal::new([ContainerLike::from(left), ContainerLike::from(right)])
+            .with_column_shares([1.0, 1.6]),
+    )
 }
 
 /// The report as markdown: the comparison, the budget and its conclusions.
@@ -339,7 +390,43 @@ pub fn write(
     model: &RigModel,
     scenario: &Scenario,
     study: &Study,
-    reference: Option<&Reference>,
+) -> Result<(), RecordingError> {
+    save(path, scenario, blueprint(model), |rec| {
+        log_common(rec, model, scenario, study)?;
+        log_sensor(rec, study)?;
+        log_budget(rec, study)?;
+        rec.log_static(
+            "/report",
+            &rerun::TextDocument::from_markdown(report_markdown(scenario, study)),
+        )?;
+        Ok(())
+    })
+}
+
+/// Writes the recording of a rehearsal (run with [`FRAMES_PER_S`] frames) to `path`:
+/// the rig, the flight beside the cue and the record, the events and bounds, the verdict.
+pub fn write_rehearsal(path: &Path, model: &RigModel, r: &Rehearsal) -> Result<(), RecordingError> {
+    save(path, &r.scenario, rehearsal_blueprint(model), |rec| {
+        log_common(rec, model, &r.scenario, &r.study)?;
+        log_rehearsal(rec, r)?;
+        rec.log_static(
+            "/verdict",
+            &rerun::TextDocument::from_markdown(r.verdict.clone()),
+        )?;
+        rec.log_static("/report", &rerun::TextDocument::from_markdown(r.markdown()))?;
+        Ok(())
+    })
+}
+
+type LogResult = Result<(), Box<dyn std::error::Error>>;
+
+/// Opens the recording of `scenario` with `blueprint` on a partial file, runs `log`,
+/// and renames the file into place.
+fn save(
+    path: &Path,
+    scenario: &Scenario,
+    blueprint: Blueprint,
+    log: impl FnOnce(&RecordingStream) -> LogResult,
 ) -> Result<(), RecordingError> {
     let fail = |message: String| RecordingError {
         path: path.display().to_string(),
@@ -349,39 +436,28 @@ pub fn write(
     let rec = rerun::RecordingStreamBuilder::new("twin")
         .recording_id(format!("twin-{}-seed-{}", scenario.name, scenario.seed))
         .enabled(true)
-        .with_blueprint(blueprint(
-            model,
-            reference.is_some_and(|r| !r.events.is_empty()),
-        ))
+        .with_blueprint(blueprint)
         .save(partial.path())
         .map_err(|e| fail(e.to_string()))?;
     rec.set_log_time_enabled(false);
     rec.send_recording_name(format!("{} (seed {})", scenario.name, scenario.seed))
         .map_err(|e| fail(e.to_string()))?;
-    log_all(&rec, model, scenario, study, reference).map_err(|e| fail(e.to_string()))?;
+    log(&rec).map_err(|e| fail(e.to_string()))?;
     rec.flush_blocking().map_err(|e| fail(e.to_string()))?;
     drop(rec);
     partial.commit().map_err(|e| fail(e.to_string()))
 }
 
-fn log_all(
+/// What every recording has: the view coordinates, the rig, the joints.
+fn log_common(
     rec: &RecordingStream,
     model: &RigModel,
     scenario: &Scenario,
     study: &Study,
-    reference: Option<&Reference>,
-) -> Result<(), Box<dyn std::error::Error>> {
+) -> LogResult {
     rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
     log_rig(rec, model, scenario, study)?;
-    log_sensor(rec, study, reference)?;
-    log_joints(rec, model, study)?;
-    log_budget(rec, study)?;
-    let report = match reference {
-        Some(r) if !r.report_markdown.is_empty() => r.report_markdown.clone(),
-        _ => report_markdown(scenario, study),
-    };
-    rec.log_static("/report", &rerun::TextDocument::from_markdown(report))?;
-    Ok(())
+    log_joints(rec, model, study)
 }
 
 /// The rig in 3D: each link's simulated pose with its visuals, the sensor's frame on
@@ -440,20 +516,11 @@ fn log_rig(
     Ok(())
 }
 
-/// The sensor's record against the thesis and the full physics (and a reference such
-/// as a flight's signal, with its events), in the thesis's units.
-fn log_sensor(
-    rec: &RecordingStream,
-    study: &Study,
-    reference: Option<&Reference>,
-) -> Result<(), Box<dyn std::error::Error>> {
+/// The sensor's record against the thesis and the full physics, in the thesis's units.
+fn log_sensor(rec: &RecordingStream, study: &Study) -> LogResult {
     let row_times: Vec<f64> = study.rows.iter().map(|r| r.time_s).collect();
     for (c, axis) in AXES.iter().enumerate() {
-        let (scale, unit) = if c < 3 {
-            (1e3, "mm/s²")
-        } else {
-            (1f64.to_degrees(), "°/s")
-        };
+        let (scale, unit) = thesis_unit(c);
         let g = study.static_reading[c];
         let formula = if c < 3 { "eq. 6.2" } else { "eq. 6.1" };
         let rows = &study.rows;
@@ -469,7 +536,7 @@ fn log_sensor(
             rec,
             &format!("/imu/{axis}/recorded"),
             &format!("{axis} recorded, 1 g removed ({unit})"),
-            [214, 39, 40],
+            RECORDED,
             &row_times,
             rows.iter().map(|r| scale * (r.recorded[c] - g)),
         )?;
@@ -482,32 +549,97 @@ fn log_sensor(
             rows.iter().map(|r| scale * (r.physics[c] - g)),
         )?;
     }
-    if let Some(r) = reference {
-        for (c, axis) in AXES.iter().enumerate() {
-            let (scale, unit) = if c < 3 {
-                (1e3, "mm/s²")
-            } else {
-                (1f64.to_degrees(), "°/s")
-            };
-            let g = study.static_reading[c];
-            send_series(
-                rec,
-                &format!("/imu/{axis}/{}", r.label),
-                &format!("{axis} {}, 1 g removed ({unit})", r.label),
-                [44, 200, 80],
-                &r.times_s,
-                r.values.iter().map(|v| scale * (v[c] - g)),
-            )?;
-        }
-        for (name, t) in &r.events {
-            rec.set_time(SIM_TIME, rerun::time::Duration::from_secs(*t));
-            rec.log(
-                "/events",
-                &rerun::TextLog::new(name.as_str()).with_level(rerun::TextLogLevel::INFO),
-            )?;
-        }
-        rec.reset_time();
+    Ok(())
+}
+
+/// The record's colour.
+const RECORDED: [u8; 3] = [214, 39, 40];
+
+/// A rehearsal per sensor axis (`/rehearsal/<axis>/{flight, cue, recorded}`, each less
+/// the rig's reading at rest), the flight's events and the bounds' stretches as text on
+/// `/events`, and each bound as a 0/1 level on `/bounds/<name>`.
+fn log_rehearsal(rec: &RecordingStream, r: &Rehearsal) -> LogResult {
+    let study = &r.study;
+    let row_times: Vec<f64> = study.rows.iter().map(|row| row.time_s).collect();
+    for (c, axis) in AXES.iter().enumerate() {
+        let (scale, unit) = thesis_unit(c);
+        let g = study.static_reading[c];
+        send_series(
+            rec,
+            &format!("/rehearsal/{axis}/flight"),
+            &format!("{axis} in flight, less the pad's reading ({unit})"),
+            [44, 200, 80],
+            &row_times,
+            r.flight_signal.iter().map(|v| scale * (v[c] - g)),
+        )?;
+        send_series(
+            rec,
+            &format!("/rehearsal/{axis}/cue"),
+            &format!(
+                "{axis} the cue at the sensor, scaled by {:.3} ({unit})",
+                r.cue.scale
+            ),
+            EXPECTED,
+            &row_times,
+            study.rows.iter().map(|row| scale * (row.physics[c] - g)),
+        )?;
+        send_series(
+            rec,
+            &format!("/rehearsal/{axis}/recorded"),
+            &format!("{axis} recorded on the rig, less rest ({unit})"),
+            RECORDED,
+            &row_times,
+            study.rows.iter().map(|row| scale * (row.recorded[c] - g)),
+        )?;
     }
+    let mut text: Vec<(f64, String, rerun::TextLogLevel)> = r
+        .events
+        .iter()
+        .map(|(name, flight_s, rig_s)| {
+            (
+                *rig_s,
+                format!("{name} (flight time {flight_s:.3} s)"),
+                rerun::TextLogLevel::INFO.into(),
+            )
+        })
+        .collect();
+    for (k, b) in r.bounds.iter().enumerate() {
+        for [from, to] in &b.stretches {
+            text.push((
+                *from,
+                format!("{} holds the cue: {}", b.name, b.limit),
+                rerun::TextLogLevel::WARN.into(),
+            ));
+            text.push((
+                *to,
+                format!("{} releases the cue", b.name),
+                rerun::TextLogLevel::INFO.into(),
+            ));
+        }
+        // The level: 1 inside a stretch, 0 outside, with a step at each end.
+        let mut times = vec![row_times.first().copied().unwrap_or(0.0)];
+        let mut values = vec![0.0];
+        for [from, to] in &b.stretches {
+            times.extend([*from, *from, *to, *to]);
+            values.extend([0.0, 1.0, 1.0, 0.0]);
+        }
+        times.push(row_times.last().copied().unwrap_or(0.0));
+        values.push(0.0);
+        send_series(
+            rec,
+            &format!("/bounds/{}", b.name.replace(' ', "_").replace('\'', "")),
+            b.name,
+            PALETTE[k % PALETTE.len()],
+            &times,
+            values.into_iter(),
+        )?;
+    }
+    text.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (t, line, level) in text {
+        rec.set_time(SIM_TIME, rerun::time::Duration::from_secs(t));
+        rec.log("/events", &rerun::TextLog::new(line).with_level(level))?;
+    }
+    rec.reset_time();
     Ok(())
 }
 
