@@ -66,7 +66,7 @@ fn scenario_benches(c: &mut Criterion) {
     });
     group.bench_function("mixed6_recording", |b| {
         b.iter(|| {
-            twin::output::recording::write(&file, &model, &mixed6, black_box(&recorded), None)
+            twin::output::recording::write(&file, &model, &mixed6, black_box(&recorded))
                 .expect("writes")
         })
     });
