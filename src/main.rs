@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 
 #[derive(Parser)]
 #[command(
@@ -117,6 +117,10 @@ enum Command {
         #[arg(long, value_name = "FILE.rrd")]
         rrd: Option<PathBuf>,
     },
+    /// Sweep the rig's uncertainties: a full study per run with parameters drawn from
+    /// the sweep file's distributions or grid, in parallel, to DIR/results.parquet,
+    /// summary.json and report.json; `twin sweep merge` joins shards.
+    Sweep(SweepArgs),
     /// Run every thesis regression; exits non-zero if any check fails.
     Regress {
         /// Print JSON instead of a table.
@@ -131,6 +135,41 @@ enum Command {
         /// Also draw the chapter-2 and chapter-3 figures (PNG) into DIR.
         #[arg(long, value_name = "DIR")]
         plots: Option<PathBuf>,
+    },
+}
+
+#[derive(Args)]
+#[command(args_conflicts_with_subcommands = true)]
+struct SweepArgs {
+    #[command(subcommand)]
+    merge: Option<SweepCommand>,
+    /// Sweep file (TOML), e.g. scenarios/sweeps/mounting.toml.
+    sweep: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Run only shard K of N (a contiguous slice of the runs), e.g. for a cluster's
+    /// array job: --shard $((SLURM_ARRAY_TASK_ID + 1))/$SLURM_ARRAY_TASK_COUNT.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Also draw the histograms and the sensitivity chart (PNG).
+    #[arg(long)]
+    plots: bool,
+}
+
+#[derive(Subcommand)]
+enum SweepCommand {
+    /// Join the shards' folders into the table one machine would have written.
+    Merge {
+        /// The shards' output folders.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also draw the figures.
+        #[arg(long)]
+        plots: bool,
     },
 }
 
@@ -163,6 +202,18 @@ fn run(cli: Cli) -> Result<bool> {
             plots,
             rrd,
         } => cli::rehearse::rehearse_cmd(&model, &flight, rocket_axis, &out, &scenario, plots, rrd),
+        Command::Sweep(args) => match (args.merge, args.sweep, args.out) {
+            (Some(SweepCommand::Merge { shards, out, plots }), _, _) => {
+                cli::sweep::merge_cmd(&shards, &out, plots)
+            }
+            (None, Some(sweep), Some(out)) => {
+                cli::sweep::sweep_cmd(&model, &sweep, &out, args.shard.as_deref(), args.plots)
+            }
+            (None, None, _) => anyhow::bail!(
+                "sweep: expected a sweep file (twin sweep SWEEP.toml --out DIR) or `merge`"
+            ),
+            (None, Some(_), None) => anyhow::bail!("sweep: expected --out DIR"),
+        },
         Command::Regress {
             json,
             ch3_model,

@@ -22,6 +22,9 @@ fn shipped_scenarios_load() {
     let mut names = Vec::new();
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue; // scenarios/sweeps/
+        }
         let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
         assert!(
             (s.controller.actual_interval_s - 10.12e-3).abs() < 1e-15,

@@ -8,6 +8,7 @@ pub mod pipeline;
 pub mod regress;
 pub mod rehearse;
 pub mod scenario;
+pub mod sweep;
 
 use std::path::Path;
 

@@ -25,6 +25,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Line width in pixels, or 0 to draw markers (for discrete values).
     pub width: u32,
+    /// Bars from 0 to each point instead (side by side with the panel's other bars).
+    pub bars: bool,
 }
 
 impl Series {
@@ -34,6 +36,17 @@ impl Series {
             name: name.into(),
             points,
             width,
+            bars: false,
+        }
+    }
+
+    /// Bars at integer x positions (named by [`Figure::x_names`]).
+    pub fn bars(name: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            name: name.into(),
+            points,
+            width: 1,
+            bars: true,
         }
     }
 }
@@ -240,11 +253,19 @@ fn draw_panel(
             .chain(figure.marks.iter().map(|m| m.x))
             .chain(figure.spans.iter().flat_map(|s| [s.from, s.to])),
     );
+    // Named positions 1…n: half a position of room on either side.
+    let xs = if figure.x_names.is_empty() {
+        xs
+    } else {
+        0.5..figure.x_names.len() as f64 + 0.5
+    };
+    let bars = panel.series.iter().any(|s| s.bars);
     let ys = range(
         panel
             .series
             .iter()
-            .flat_map(|s| s.points.iter().map(|p| p.1)),
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .chain(bars.then_some(0.0)),
     );
     let (y_lo, y_hi) = (ys.start, ys.end);
     // The marks' labels go in a strip above the top panel, on as many rows as keep
@@ -268,20 +289,11 @@ fn draw_panel(
         .build_cartesian_2d(xs.clone(), ys)
         .map_err(|e| err(&e))?;
     let names = &figure.x_names;
-    let name_of = |x: &f64| {
-        let k = x.round();
-        if names.is_empty() {
-            format!("{x}")
-        } else if (x - k).abs() < 1e-6 && k >= 1.0 && (k as usize) <= names.len() {
-            names[k as usize - 1].clone()
-        } else {
-            String::new()
-        }
-    };
     let mut mesh = chart.configure_mesh();
     if !names.is_empty() {
-        mesh.x_labels(4 * names.len() + 1)
-            .x_label_formatter(&name_of);
+        // Named positions: the names are written below the axis at each position
+        // (after the mesh), not at plotters' tick positions.
+        mesh.x_labels(0).disable_x_mesh();
     }
     if bottom {
         mesh.x_desc(&figure.x_label);
@@ -295,6 +307,19 @@ fn draw_panel(
         .axis_desc_style(("sans-serif", 19))
         .light_line_style(RGBColor(235, 235, 235));
     mesh.draw().map_err(|e| err(&e))?;
+    if bottom {
+        let (base_x, base_y) = area.get_base_pixel();
+        for (k, name) in names.iter().enumerate() {
+            let (px, py) = chart.backend_coord(&((k + 1) as f64, y_lo));
+            let width = (8.0 * name.chars().count() as f64) as i32;
+            area.draw(&Text::new(
+                name.clone(),
+                (px - base_x - width / 2, py - base_y + 8),
+                ("sans-serif", 17).into_font(),
+            ))
+            .map_err(|e| err(&e))?;
+        }
+    }
     // Spans behind everything, one colour and one legend entry per name.
     let min_width = 0.003 * (xs.end - xs.start);
     let mut span_names: Vec<&str> = Vec::new();
@@ -349,7 +374,27 @@ fn draw_panel(
         let legend = move |(x, y): (i32, i32)| {
             PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
         };
-        if s.width == 0 {
+        if s.bars {
+            let n = panel.series.iter().filter(|s| s.bars).count().max(1) as f64;
+            let j = panel.series[..k - first_colour]
+                .iter()
+                .filter(|s| s.bars)
+                .count() as f64;
+            let w = 0.8 / n;
+            let offset = (j - 0.5 * (n - 1.0)) * w;
+            chart
+                .draw_series(s.points.iter().map(|&(x, y)| {
+                    Rectangle::new(
+                        [(x + offset - 0.5 * w, 0.0), (x + offset + 0.5 * w, y)],
+                        color.mix(0.85).filled(),
+                    )
+                }))
+                .map_err(|e| err(&e))?
+                .label(&s.name)
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 6), (x + 24, y + 6)], color.filled())
+                });
+        } else if s.width == 0 {
             // Hollow and large first, filled and small after: both stay visible
             // where they coincide.
             let style = if k == 0 {
@@ -803,4 +848,108 @@ fn flight_overview(r: &crate::study::rehearse::Rehearsal, source: &str) -> Figur
         }],
         ..Default::default()
     }
+}
+
+/// A sweep's figures: per sensor axis a histogram of the runs' RMS error against the
+/// thesis's expectation (`sweep_<axis>.png`, 5, 50 and 95 % marked), and the rank
+/// correlation of each axis's error with each parameter (`sweep_sensitivity.png`).
+/// `errors` holds per axis the runs' errors (SI; failed runs NaN).
+pub fn sweep_figures(
+    name: &str,
+    summary: &crate::study::sweep::Summary,
+    errors: &[Vec<f64>; 6],
+) -> Vec<Figure> {
+    const BINS: usize = 24;
+    let mut figures: Vec<Figure> = (0..6)
+        .map(|c| {
+            let (scale, unit) = thesis_unit(c);
+            let v: Vec<f64> = errors[c]
+                .iter()
+                .filter(|x| x.is_finite())
+                .map(|x| x * scale)
+                .collect();
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            let width = if hi > lo {
+                (hi - lo) / BINS as f64
+            } else {
+                1.0
+            };
+            let mut counts = [0usize; BINS];
+            for x in &v {
+                counts[(((x - lo) / width) as usize).min(BINS - 1)] += 1;
+            }
+            // A step outline of the bins.
+            let mut points = vec![(lo, 0.0)];
+            for (k, &n) in counts.iter().enumerate() {
+                let x0 = lo + k as f64 * width;
+                points.extend([(x0, n as f64), (x0 + width, n as f64)]);
+            }
+            points.push((lo + BINS as f64 * width, 0.0));
+            let a = &summary.axes[c];
+            Figure {
+                file: format!("sweep_{}.png", AXES[c]),
+                title: format!(
+                    "sweep {name}, {}: RMS error against the thesis, {} runs (driver: {})",
+                    AXES[c],
+                    v.len(),
+                    a.driver.as_deref().unwrap_or("none")
+                ),
+                x_label: format!(
+                    "RMS error of {} against eq. {} ({unit})",
+                    AXES[c],
+                    if c < 3 { "6.2" } else { "6.1" }
+                ),
+                y_label: "runs".into(),
+                series: vec![Series::line("runs per bin", points, 2)],
+                marks: [("5 %", a.p5), ("median", a.p50), ("95 %", a.p95)]
+                    .into_iter()
+                    .filter(|(_, x)| x.is_finite())
+                    .map(|(label, x)| Mark {
+                        x: x * scale,
+                        label: format!("{label} {:.3}", x * scale),
+                    })
+                    .collect(),
+                ..Default::default()
+            }
+        })
+        .collect();
+    figures.push(Figure {
+        file: "sweep_sensitivity.png".into(),
+        title: format!("sweep {name}: what drives each axis's error"),
+        x_label: "parameter".into(),
+        y_label: "rank correlation with the error".into(),
+        series: (0..6)
+            .map(|c| {
+                Series::bars(
+                    AXES[c],
+                    summary.axes[c]
+                        .rank_correlation
+                        .iter()
+                        .enumerate()
+                        .map(|(k, r)| ((k + 1) as f64, if r.is_finite() { *r } else { 0.0 }))
+                        .collect(),
+                )
+            })
+            .collect(),
+        // Numbers below the axis, the parameters' names above their groups (in rows
+        // that keep them apart).
+        x_names: (1..=summary.parameters.len())
+            .map(|k| k.to_string())
+            .collect(),
+        marks: summary
+            .parameters
+            .iter()
+            .enumerate()
+            .map(|(k, p)| Mark {
+                x: k as f64 + 0.55,
+                label: format!("{}: {p}", k + 1),
+            })
+            .collect(),
+        ..Default::default()
+    });
+    figures
 }

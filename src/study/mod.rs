@@ -17,6 +17,7 @@
 pub mod cost;
 pub mod regress;
 pub mod rehearse;
+pub mod sweep;
 
 use std::f64::consts::PI;
 
