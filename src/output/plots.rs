@@ -234,6 +234,33 @@ fn label_rows(marks: &[Mark], xs: &std::ops::Range<f64>) -> Vec<(usize, bool)> {
         .collect()
 }
 
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+fn err(e: &dyn std::fmt::Display) -> String {
+    e.to_string()
+}
+
+/// The x range of every panel of `figure`: its lines, marks and spans, or the named
+/// positions 1…n with half a position of room on either side.
+fn x_range(figure: &Figure) -> std::ops::Range<f64> {
+    if !figure.x_names.is_empty() {
+        return 0.5..figure.x_names.len() as f64 + 0.5;
+    }
+    range(
+        figure
+            .series
+            .iter()
+            .chain(figure.below.iter().flat_map(|b| &b.series))
+            .flat_map(|s| s.points.iter().map(|p| p.0))
+            .chain(figure.marks.iter().map(|m| m.x))
+            .chain(figure.spans.iter().flat_map(|s| [s.from, s.to])),
+    )
+}
+
 /// One panel of `figure`: its lines (coloured from `first_colour` on), the figure's
 /// spans and marks, the marks' labels on the top panel, the x label on the bottom one.
 fn draw_panel(
@@ -243,22 +270,7 @@ fn draw_panel(
     first_colour: usize,
     bottom: bool,
 ) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| e.to_string();
-    let xs = range(
-        figure
-            .series
-            .iter()
-            .chain(figure.below.iter().flat_map(|b| &b.series))
-            .flat_map(|s| s.points.iter().map(|p| p.0))
-            .chain(figure.marks.iter().map(|m| m.x))
-            .chain(figure.spans.iter().flat_map(|s| [s.from, s.to])),
-    );
-    // Named positions 1…n: half a position of room on either side.
-    let xs = if figure.x_names.is_empty() {
-        xs
-    } else {
-        0.5..figure.x_names.len() as f64 + 0.5
-    };
+    let xs = x_range(figure);
     let bars = panel.series.iter().any(|s| s.bars);
     let ys = range(
         panel
@@ -288,9 +300,8 @@ fn draw_panel(
         .y_label_area_size(90)
         .build_cartesian_2d(xs.clone(), ys)
         .map_err(|e| err(&e))?;
-    let names = &figure.x_names;
     let mut mesh = chart.configure_mesh();
-    if !names.is_empty() {
+    if !figure.x_names.is_empty() {
         // Named positions: the names are written below the axis at each position
         // (after the mesh), not at plotters' tick positions.
         mesh.x_labels(0).disable_x_mesh();
@@ -308,22 +319,50 @@ fn draw_panel(
         .light_line_style(RGBColor(235, 235, 235));
     mesh.draw().map_err(|e| err(&e))?;
     if bottom {
-        let (base_x, base_y) = area.get_base_pixel();
-        for (k, name) in names.iter().enumerate() {
-            let (px, py) = chart.backend_coord(&((k + 1) as f64, y_lo));
-            let width = (8.0 * name.chars().count() as f64) as i32;
-            area.draw(&Text::new(
-                name.clone(),
-                (px - base_x - width / 2, py - base_y + 8),
-                ("sans-serif", 17).into_font(),
-            ))
-            .map_err(|e| err(&e))?;
-        }
+        draw_names(area, &chart, &figure.x_names, y_lo)?;
     }
-    // Spans behind everything, one colour and one legend entry per name.
+    draw_spans(&mut chart, &figure.spans, &xs, (y_lo, y_hi))?;
+    draw_marks(area, &mut chart, &figure.marks, &rows, strip, (y_lo, y_hi))?;
+    for k in 0..panel.series.len() {
+        draw_series(&mut chart, panel, k, first_colour)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 17))
+        .draw()
+        .map_err(|e| err(&e))?;
+    Ok(())
+}
+
+/// The names of positions 1…n, centred below the axis.
+fn draw_names(area: &Area, chart: &Chart, names: &[String], y_lo: f64) -> Result<(), String> {
+    let (base_x, base_y) = area.get_base_pixel();
+    for (k, name) in names.iter().enumerate() {
+        let (px, py) = chart.backend_coord(&((k + 1) as f64, y_lo));
+        let width = (8.0 * name.chars().count() as f64) as i32;
+        area.draw(&Text::new(
+            name.clone(),
+            (px - base_x - width / 2, py - base_y + 8),
+            ("sans-serif", 17).into_font(),
+        ))
+        .map_err(|e| err(&e))?;
+    }
+    Ok(())
+}
+
+/// Spans behind everything, one colour and one legend entry per name.
+fn draw_spans(
+    chart: &mut Chart,
+    spans: &[Span],
+    xs: &std::ops::Range<f64>,
+    (y_lo, y_hi): (f64, f64),
+) -> Result<(), String> {
     let min_width = 0.003 * (xs.end - xs.start);
     let mut span_names: Vec<&str> = Vec::new();
-    for span in &figure.spans {
+    for span in spans {
         let seen = span_names.iter().position(|n| *n == span.name);
         let k = seen.unwrap_or(span_names.len());
         if seen.is_none() {
@@ -344,8 +383,20 @@ fn draw_panel(
             });
         }
     }
+    Ok(())
+}
+
+/// The marks' lines, and their labels in the strip above the panel at `rows`.
+fn draw_marks(
+    area: &Area,
+    chart: &mut Chart,
+    marks: &[Mark],
+    rows: &[(usize, bool)],
+    strip: u32,
+    (y_lo, y_hi): (f64, f64),
+) -> Result<(), String> {
     let grey = RGBColor(110, 110, 110);
-    for mark in &figure.marks {
+    for mark in marks {
         chart
             .draw_series(std::iter::once(PathElement::new(
                 vec![(mark.x, y_lo), (mark.x, y_hi)],
@@ -353,9 +404,9 @@ fn draw_panel(
             )))
             .map_err(|e| err(&e))?;
     }
-    for (mark, (row, left)) in figure.marks.iter().zip(&rows) {
-        // The chart's pixels are the backend's; the area draws from its own corner.
-        let (base_x, base_y) = area.get_base_pixel();
+    // The chart's pixels are the backend's; the area draws from its own corner.
+    let (base_x, base_y) = area.get_base_pixel();
+    for (mark, (row, left)) in marks.iter().zip(rows) {
         let (px, top) = chart.backend_coord(&(mark.x, y_hi));
         let (px, top) = (px - base_x, top - base_y);
         let y = top - strip as i32 + *row as i32 * MARK_ROW_PX as i32;
@@ -368,67 +419,64 @@ fn draw_panel(
         ))
         .map_err(|e| err(&e))?;
     }
-    for (k, s) in panel.series.iter().enumerate() {
-        let k = k + first_colour;
-        let color = PALETTE[k % PALETTE.len()];
-        let legend = move |(x, y): (i32, i32)| {
-            PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
-        };
-        if s.bars {
-            let n = panel.series.iter().filter(|s| s.bars).count().max(1) as f64;
-            let j = panel.series[..k - first_colour]
-                .iter()
-                .filter(|s| s.bars)
-                .count() as f64;
-            let w = 0.8 / n;
-            let offset = (j - 0.5 * (n - 1.0)) * w;
-            chart
-                .draw_series(s.points.iter().map(|&(x, y)| {
-                    Rectangle::new(
-                        [(x + offset - 0.5 * w, 0.0), (x + offset + 0.5 * w, y)],
-                        color.mix(0.85).filled(),
-                    )
-                }))
-                .map_err(|e| err(&e))?
-                .label(&s.name)
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 6), (x + 24, y + 6)], color.filled())
-                });
-        } else if s.width == 0 {
-            // Hollow and large first, filled and small after: both stay visible
-            // where they coincide.
-            let style = if k == 0 {
-                color.stroke_width(2)
-            } else {
-                color.filled()
-            };
-            let size = if k == 0 { 10 } else { 5 };
-            chart
-                .draw_series(s.points.iter().map(|&p| Circle::new(p, size, style)))
-                .map_err(|e| err(&e))?
-                .label(&s.name)
-                .legend(legend);
+    Ok(())
+}
+
+/// The `k`-th series of `panel`, in the palette's colour `k + first_colour`: bars side
+/// by side with the panel's other bars, markers, or a line.
+fn draw_series(
+    chart: &mut Chart,
+    panel: &Panel,
+    k: usize,
+    first_colour: usize,
+) -> Result<(), String> {
+    let s = &panel.series[k];
+    let colour_index = k + first_colour;
+    let color = PALETTE[colour_index % PALETTE.len()];
+    let legend = move |(x, y): (i32, i32)| {
+        PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+    };
+    if s.bars {
+        let n = panel.series.iter().filter(|s| s.bars).count().max(1) as f64;
+        let j = panel.series[..k].iter().filter(|s| s.bars).count() as f64;
+        let w = 0.8 / n;
+        let offset = (j - 0.5 * (n - 1.0)) * w;
+        chart
+            .draw_series(s.points.iter().map(|&(x, y)| {
+                Rectangle::new(
+                    [(x + offset - 0.5 * w, 0.0), (x + offset + 0.5 * w, y)],
+                    color.mix(0.85).filled(),
+                )
+            }))
+            .map_err(|e| err(&e))?
+            .label(&s.name)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 24, y + 6)], color.filled()));
+    } else if s.width == 0 {
+        // Hollow and large first, filled and small after: both stay visible where
+        // they coincide.
+        let style = if colour_index == 0 {
+            color.stroke_width(2)
         } else {
-            chart
-                .draw_series(LineSeries::new(
-                    s.points.iter().copied(),
-                    color
-                        .mix(if s.width > 2 { 0.45 } else { 1.0 })
-                        .stroke_width(s.width),
-                ))
-                .map_err(|e| err(&e))?
-                .label(&s.name)
-                .legend(legend);
-        }
+            color.filled()
+        };
+        let size = if colour_index == 0 { 10 } else { 5 };
+        chart
+            .draw_series(s.points.iter().map(|&p| Circle::new(p, size, style)))
+            .map_err(|e| err(&e))?
+            .label(&s.name)
+            .legend(legend);
+    } else {
+        chart
+            .draw_series(LineSeries::new(
+                s.points.iter().copied(),
+                color
+                    .mix(if s.width > 2 { 0.45 } else { 1.0 })
+                    .stroke_width(s.width),
+            ))
+            .map_err(|e| err(&e))?
+            .label(&s.name)
+            .legend(legend);
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 17))
-        .draw()
-        .map_err(|e| err(&e))?;
     Ok(())
 }
 

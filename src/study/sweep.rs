@@ -218,42 +218,64 @@ fn parse_path(path: &str) -> Result<Vec<Segment>, String> {
 }
 
 /// Sets `value` at `segments` in `table`, creating tables on the way; an index must
-/// point into an existing array.
+/// point into an array the base scenario has.
 fn set(table: &mut toml::Table, segments: &[Segment], value: toml::Value) -> Result<(), String> {
-    let mut slot: &mut toml::Value = match &segments[0] {
-        Segment::Key(k) => table
-            .entry(k.clone())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new())),
-        Segment::Index(_) => return Err("a path begins with a key".into()),
+    let Some(Segment::Key(key)) = segments.first() else {
+        return Err("a path begins with a key".into());
     };
-    for segment in &segments[1..] {
-        slot = match segment {
-            Segment::Key(k) => {
-                if !slot.is_table() {
-                    *slot = toml::Value::Table(toml::Table::new());
+    // An absent key, with the keys its table has (for a suggestion).
+    let created =
+        (!table.contains_key(key)).then(|| (key.clone(), table.keys().cloned().collect()));
+    let slot = table
+        .entry(key.clone())
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    set_in(slot, &segments[1..], value, created)
+}
+
+fn set_in(
+    slot: &mut toml::Value,
+    rest: &[Segment],
+    value: toml::Value,
+    created: Option<(String, Vec<String>)>,
+) -> Result<(), String> {
+    match rest.first() {
+        None => {
+            // An integer key (a seed, an iteration count) takes an integer.
+            *slot = match (&*slot, value) {
+                (toml::Value::Integer(_), toml::Value::Float(v)) => {
+                    toml::Value::Integer(v.round() as i64)
                 }
-                slot.as_table_mut()
-                    .expect("a table")
-                    .entry(k.clone())
-                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                (_, value) => value,
+            };
+            Ok(())
+        }
+        Some(Segment::Key(_)) => {
+            if !slot.is_table() {
+                *slot = toml::Value::Table(toml::Table::new());
             }
-            Segment::Index(i) => {
-                let array = slot.as_array_mut().ok_or_else(|| {
-                    format!("[{i}] into a key of the base scenario that is not an array")
-                })?;
-                let n = array.len();
-                array
-                    .get_mut(*i)
-                    .ok_or_else(|| format!("[{i}] into an array of {n} in the base scenario"))?
+            set(slot.as_table_mut().expect("a table"), rest, value)
+        }
+        Some(Segment::Index(i)) => {
+            if let Some((key, siblings)) = created {
+                let near = siblings
+                    .iter()
+                    .min_by_key(|s| strsim::damerau_levenshtein(&key, s))
+                    .filter(|s| strsim::damerau_levenshtein(&key, s) <= 3)
+                    .map_or(String::new(), |s| format!("; did you mean `{s}`?"));
+                return Err(format!(
+                    "`{key}` is not in the base scenario, and [{i}] needs an array there{near}"
+                ));
             }
-        };
+            let array = slot.as_array_mut().ok_or_else(|| {
+                format!("[{i}] into a key of the base scenario that is not an array")
+            })?;
+            let n = array.len();
+            let item = array
+                .get_mut(*i)
+                .ok_or_else(|| format!("[{i}] into an array of {n} in the base scenario"))?;
+            set_in(item, &rest[1..], value, None)
+        }
     }
-    // An integer key (a seed, an iteration count) takes an integer.
-    *slot = match (&*slot, value) {
-        (toml::Value::Integer(_), toml::Value::Float(v)) => toml::Value::Integer(v.round() as i64),
-        (_, value) => value,
-    };
-    Ok(())
 }
 
 impl Distribution {
