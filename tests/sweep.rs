@@ -171,7 +171,8 @@ fn a_run_depends_only_on_the_sweep_seed_and_its_index() {
         "samples",
         "runs = 200\nseed = 5\n\
          [[parameter]]\npath = \"sensor.position_mm[0]\"\nnormal = { mean = 80.0, sd = 2.0, min = 78.0, max = 82.0 }\n\
-         [[parameter]]\npath = \"simulation.solver_iterations\"\ngrid = [1, 2]\n",
+         [[parameter]]\npath = \"simulation.solver_iterations\"\ngrid = [1, 2]\n\
+         [[parameter]]\npath = \"sensor.accelerometer.noise_density_ug_rthz\"\nuniform = { min = 150.0, max = 450.0 }\n",
     );
     let s = Sweep::load(&file).unwrap();
     assert_eq!(s.runs(), 400);
@@ -187,6 +188,9 @@ fn a_run_depends_only_on_the_sweep_seed_and_its_index() {
     let spec = scenario.sensor.as_ref().unwrap();
     assert!((spec.plate_from_sensor.translation.vector.x - a.values[0] * 1e-3).abs() < 1e-15);
     assert_eq!(scenario.seed, a.seed);
+    // A preset's value, overridden as `[sensor.accelerometer]` does (µg/√Hz → SI).
+    let density = a.values[2] * 1e-6 * twin::units::STANDARD_GRAVITY;
+    assert!((spec.accel.noise_density - density).abs() < 1e-15 * density);
     assert_eq!(scenario.simulation.solver_iterations, 1);
     assert_eq!(
         s.scenario(&s.sample(300))

@@ -1,7 +1,7 @@
 //! Sweeps (`twin sweep SWEEP.toml`): how sure the error budget is. A sweep file names a
 //! base scenario and the parameters to vary, each by its path into the scenario
 //! (`sensor.position_mm[0]`, `controller.actual_interval_ms`,
-//! `controller.servo.prismatic_kp_n_m`, `sensor.accelerometer.bias_mg`,
+//! `controller.servo.prismatic_kp_n_m`, `sensor.accelerometer.noise_density_ug_rthz`,
 //! `profile.accel_mm_s2.x` through a `format`), each drawn from a distribution (normal,
 //! uniform, with bounds) or stepped through a grid. Every run is a full study of the
 //! scenario with the sampled values; its parameters and its sensor noise's seed come
@@ -544,7 +544,8 @@ impl Sweep {
         Scenario::parse(&text, &self.scenario_path.display().to_string()).map_err(|e| e.to_string())
     }
 
-    /// The scenario of `sample`, its noise seed set.
+    /// The scenario of `sample`, its noise seed the sample's (or the swept
+    /// `simulation.seed`'s).
     pub fn scenario(&self, sample: &Sample) -> Result<Scenario, String> {
         let values: Vec<toml::Value> = self
             .parameters
@@ -561,7 +562,10 @@ impl Sweep {
             })
             .collect();
         let mut scenario = self.scenario_with(&values)?;
-        scenario.seed = sample.seed;
+        // The run's own noise seed, unless the sweep varies the seed itself.
+        if !self.parameters.iter().any(|p| p.path == "simulation.seed") {
+            scenario.seed = sample.seed;
+        }
         Ok(scenario)
     }
 
