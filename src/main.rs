@@ -65,6 +65,16 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Write what the sensor should read of the command on the DAQ's time base: specific
+    /// force with gravity and the lever arm at the mounted sensor, body rates, the known
+    /// bandwidth applied, in physical units and volts (instead of eq. 6.2).
+    Expected {
+        /// Scenario file (TOML) with a [sensor] table.
+        scenario: PathBuf,
+        /// Output CSV file.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Run a scenario on the physics twin (stages 1–4 and the simulated rig) and print
     /// its fidelity: closure gap, FK consistency, tracking, saturation.
     Sim {
@@ -184,6 +194,9 @@ fn run(cli: Cli) -> Result<bool> {
         Command::Check { scenario } => cli::pipeline::check_cmd(&model, &scenario),
         Command::Export { scenario, out } => {
             cli::pipeline::export_cmd(&model, &scenario, &out).map(|_| true)
+        }
+        Command::Expected { scenario, out } => {
+            cli::pipeline::expected_cmd(&model, &scenario, &out).map(|_| true)
         }
         Command::Sim { scenario } => cli::pipeline::sim_cmd(&model, &scenario),
         Command::Scenario {

@@ -211,3 +211,21 @@ pub fn sim_cmd(model: &RigModel, path: &Path) -> Result<bool> {
     }
     Ok(true)
 }
+
+pub fn expected_cmd(model: &RigModel, path: &Path, out: &Path) -> Result<()> {
+    let scenario = twin::scenario::Scenario::load(path)?;
+    let rows = twin::study::expected_record(&scenario, &model.geometry.home)
+        .with_context(|| path.display().to_string())?;
+    twin::output::run_dir::write_atomically(out, &twin::output::report::expected_daq_csv(&rows))
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    println!(
+        "wrote {} samples of what the sensor should read (DAQ at {} Hz, the known bandwidth applied, physical units and volts) to {}",
+        rows.len(),
+        scenario
+            .sensor
+            .as_ref()
+            .map_or(0.0, |s| s.daq.sample_rate_hz),
+        out.display()
+    );
+    Ok(())
+}

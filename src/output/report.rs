@@ -46,6 +46,18 @@ pub fn expected_csv(study: &Study) -> String {
     out
 }
 
+/// `twin expected`'s table: what the sensor should read of the command on the DAQ's
+/// time base, in physical units (gravity included) and in the DAQ's volts.
+pub fn expected_daq_csv(rows: &[crate::study::ExpectedSample]) -> String {
+    let mut out = String::from(
+        "time_s,ax_m_s2,ay_m_s2,az_m_s2,wx_rad_s,wy_rad_s,wz_rad_s,ax_v,ay_v,az_v,wx_v,wy_v,wz_v\n",
+    );
+    for (t, values, volts) in rows {
+        out += &format!("{t:.6},{},{}\n", join(values), join(volts));
+    }
+    out
+}
+
 fn per_axis(values: &[f64; 6]) -> Value {
     Value::Object(
         AXES.iter()

@@ -432,6 +432,64 @@ fn expected(
     )
 }
 
+/// One DAQ sample of [`expected_record`]: time (s), the six readings (m/s², rad/s) and
+/// the six voltages (V).
+pub type ExpectedSample = (f64, [f64; 6], [f64; 6]);
+
+/// What the sensor should read of the command, on the DAQ's time base (`twin
+/// expected`): per DAQ sample n at t = n / f_DAQ, the full physics of the commanded
+/// motion at the mounted sensor (specific force with gravity and the lever arm, body
+/// rates; [`expected`]'s second half), through the sensor's known one-pole bandwidth
+/// (discretised exactly for an input linear over the DAQ step: a first-order hold,
+/// y⁺ = E y + (1 − c) x⁺ + (c − E) x with E = e^{−Δt/τ}, c = τ (1 − E)/Δt; started
+/// settled), then in the DAQ's volts, V = V₀ + k x clamped to the supply. An ideal
+/// sensor: no scale, bias or noise, so that what the record differs by is the sensor's
+/// own error.
+pub fn expected_record(
+    scenario: &Scenario,
+    home: &Pose,
+) -> Result<Vec<ExpectedSample>, StudyError> {
+    let spec = scenario.sensor.as_ref().ok_or(StudyError::NoSensor)?;
+    let trajectory = profile::integrate(&scenario.profile, home)
+        .map_err(|e| StudyError::Failed(e.to_string()))?;
+    let gravity = Vector3::new(0.0, 0.0, scenario.simulation.gravity_m_s2);
+    let dt = 1.0 / spec.daq.sample_rate_hz;
+    let n = (scenario.profile.duration_s * spec.daq.sample_rate_hz).round() as usize;
+    let triads = [&spec.accel, &spec.gyro];
+    let pole = triads.map(|t| {
+        let tau = 1.0 / (2.0 * PI * t.bandwidth_hz);
+        let e = (-dt / tau).exp();
+        (e, if tau > 0.0 { tau * (1.0 - e) / dt } else { 0.0 })
+    });
+    let mut y = [0.0; 6];
+    let mut x_prev = [0.0; 6];
+    let mut out = Vec::with_capacity(n + 1);
+    for k in 0..=n {
+        let t = k as f64 * dt;
+        let (_, x) = expected(
+            spec,
+            &trajectory,
+            t.min(scenario.profile.duration_s),
+            &gravity,
+        );
+        for c in 0..6 {
+            let (e, cc) = pole[c / 3];
+            y[c] = if k == 0 {
+                x[c]
+            } else {
+                e * y[c] + (1.0 - cc) * x[c] + (cc - e) * x_prev[c]
+            };
+        }
+        x_prev = x;
+        let volts = std::array::from_fn(|c| {
+            let triad = triads[c / 3];
+            (triad.zero_v + triad.sensitivity_v * y[c]).clamp(0.0, spec.supply_v)
+        });
+        out.push((t, y, volts));
+    }
+    Ok(out)
+}
+
 /// Least-squares a cos ωt + b sin ωt + c over samples (t, y); returns the amplitude and
 /// phase of y ≈ A cos(ωt − φ) + c.
 pub fn fit_sinusoid(t: &[f64], y: &[f64], omega: f64) -> (f64, f64) {
