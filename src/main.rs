@@ -75,6 +75,16 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Choose the servos' acceleration feed-forward gains (with --pd also their PD
+    /// gains) that make the plate follow the card best on a scenario, within the
+    /// actuators' limits; prints them with the tracking error before and after.
+    Tune {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Also tune the PD gains.
+        #[arg(long)]
+        pd: bool,
+    },
     /// Run a scenario on the physics twin (stages 1–4 and the simulated rig) and print
     /// its fidelity: closure gap, FK consistency, tracking, saturation.
     Sim {
@@ -198,6 +208,7 @@ fn run(cli: Cli) -> Result<bool> {
         Command::Expected { scenario, out } => {
             cli::pipeline::expected_cmd(&model, &scenario, &out).map(|_| true)
         }
+        Command::Tune { scenario, pd } => cli::tune::tune_cmd(&model, &scenario, pd).map(|_| true),
         Command::Sim { scenario } => cli::pipeline::sim_cmd(&model, &scenario),
         Command::Scenario {
             scenario,

@@ -40,13 +40,30 @@ fn fig_6_1_no_lag_when_the_card_keeps_time() {
 }
 
 #[test]
+fn fig_6_1_no_lag_when_the_table_is_retimed_for_the_slow_card() {
+    // The corrected procedure (issue #14): the card still plays at 10.12 ms, but point k
+    // is the command at k × 10.12 ms, so the 4.32° per period is gone.
+    let model = common::sp100d();
+    let s = Scenario::load(common::repo_path("scenarios/fig6_1a_px_corrected.toml")).unwrap();
+    assert!((s.controller.actual_interval_s - 0.01012).abs() < 1e-12);
+    let r = regress::single_axis(&model, &s).unwrap();
+    assert!(
+        r.lag_per_period_deg.abs() <= LAG_TOLERANCE_DEG,
+        "{}",
+        r.lag_per_period_deg
+    );
+}
+
+#[test]
 fn regress_rows_for_fig_6_1() {
     let rows = regress::chapter6_single_axis(
         &common::sp100d(),
         std::path::Path::new(&common::repo_path("scenarios")),
     )
     .unwrap();
-    assert_eq!(rows.len(), 6 * 2 + 1);
+    // Per figure: the lag and the amplitude; for (a) the card on time and the table
+    // re-timed.
+    assert_eq!(rows.len(), 6 * 2 + 2);
     assert!(rows.iter().all(|r| r.verdict != Verdict::Fail), "{rows:#?}");
     let lag_rows = rows
         .iter()

@@ -38,12 +38,14 @@ fn shipped_scenarios_load() {
         names,
         [
             "fig6_1a_px",
+            "fig6_1a_px_corrected",
             "fig6_1b_py",
             "fig6_1c_pz",
             "fig6_1d_roll",
             "fig6_1e_pitch",
             "fig6_1f_yaw",
             "mixed6",
+            "mixed6_corrected",
             "rehearse"
         ]
     );

@@ -106,7 +106,7 @@ fn csv_states_units_in_its_header() {
         "schema = 1\nname = \"px\"\n[profile]\nduration_s = 0.02\n[profile.accel_mm_s2]\nx = \"500*cos(10*t)\"\n",
     );
     let mut out = Vec::new();
-    plan.setpoints.write_csv(&mut out).unwrap();
+    plan.setpoints.write_csv(&mut out, &[]).unwrap();
     let text = String::from_utf8(out).unwrap();
     let mut lines = text.lines();
     assert_eq!(

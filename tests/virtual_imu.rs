@@ -202,9 +202,8 @@ fn the_same_seed_gives_the_same_record() {
 }
 
 /// The 50 Hz bandwidth (DIGEST §6) is one RC pole: a sine at the corner frequency comes
-/// out at 1/√2 of its amplitude and 45° behind, on both triads, whatever hold the
-/// discretisation uses (zero-order for the accelerometer's step-mean input,
-/// first-order for the gyro's end-of-step samples).
+/// out at 1/√2 of its amplitude and 45° behind, on both triads (each discretised with
+/// a first-order hold of its end-of-step samples).
 #[test]
 fn the_bandwidth_is_one_pole_at_50_hz() {
     // Read at the thesis's rounding: 1/√2 to 0.5 %, 45° to half a degree.
@@ -222,10 +221,8 @@ fn the_bandwidth_is_one_pole_at_50_hz() {
     let (mut t, mut y_a, mut y_w) = (Vec::new(), Vec::new(), Vec::new());
     for k in 1..=20_000 {
         let end = k as f64 * dt;
-        // The accelerometer's input is the step's mean of A cos ωt, the gyro's the value
-        // at its end.
-        let mean = amp_a * ((omega * end).sin() - (omega * (end - dt)).sin()) / (omega * dt);
-        let f = Vector3::new(mean, 0.0, STANDARD_GRAVITY);
+        // Each input is its value at the step's end.
+        let f = Vector3::new(amp_a * (omega * end).cos(), 0.0, STANDARD_GRAVITY);
         let w = Vector3::new(amp_w * (omega * end).cos(), 0.0, 0.0);
         let s = imu::sample(&spec, &mut state, &f, &w, dt);
         if end >= 0.1 {

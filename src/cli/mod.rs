@@ -9,6 +9,7 @@ pub mod regress;
 pub mod rehearse;
 pub mod scenario;
 pub mod sweep;
+pub mod tune;
 
 use std::path::Path;
 
@@ -70,7 +71,11 @@ pub fn plan_scenario(model: &RigModel, path: &Path) -> Result<(Scenario, Traject
     .map_err(anyhow::Error::msg)?;
     let trajectory = profile::integrate(&scenario.profile, &model.geometry.home)
         .with_context(|| path.display().to_string())?;
-    let plan = setpoints::plan(model, &trajectory, scenario.controller.contour_interval_s);
+    let plan = setpoints::plan(
+        model,
+        &trajectory,
+        scenario.controller.planning_interval_s(),
+    );
     Ok((scenario, trajectory, plan))
 }
 

@@ -83,24 +83,44 @@ pub fn check_cmd(model: &RigModel, path: &Path) -> Result<bool> {
 }
 
 pub fn export_cmd(model: &RigModel, path: &Path, out: &Path) -> Result<()> {
-    let (_, _, plan) = plan_scenario(model, path)?;
+    let (scenario, trajectory, plan) = plan_scenario(model, path)?;
     refuse_unsafe(path, &format!("export {}", out.display()), &plan)?;
+    let c = &scenario.controller;
+    let card = Card::load(
+        model,
+        &trajectory,
+        &plan.setpoints,
+        c,
+        scenario.simulation.gravity_m_s2,
+    );
     // Write beside the target and rename, so that a failure leaves no half-written table.
     let partial = twin::output::run_dir::Partial::new(out);
     let file = std::fs::File::create(partial.path())
         .with_context(|| format!("cannot create {}", partial.path().display()))?;
     plan.setpoints
-        .write_csv(std::io::BufWriter::new(file))
+        .write_csv(std::io::BufWriter::new(file), card.feedforward_points())
         .with_context(|| format!("cannot write {}", out.display()))?;
     partial
         .commit()
         .with_context(|| format!("cannot move the table to {}", out.display()))?;
     println!(
-        "wrote {} set-points every {} ms to {}",
+        "wrote {} set-points every {} ms of the profile{} to {}",
         plan.setpoints.points.len(),
         plan.setpoints.interval_s * 1e3,
+        if c.model_feedforward {
+            ", with the model feed-forward efforts"
+        } else {
+            ""
+        },
         out.display()
     );
+    if c.retime {
+        println!(
+            "re-timed for the card's measured {} ms: load it with the commanded contour interval, {} ms; the card, playing it at its real pace, follows the profile on time",
+            c.actual_interval_s * 1e3,
+            c.contour_interval_s * 1e3
+        );
+    }
     Ok(())
 }
 
@@ -108,7 +128,13 @@ pub fn sim_cmd(model: &RigModel, path: &Path) -> Result<bool> {
     let (scenario, trajectory, plan) = plan_scenario(model, path)?;
     refuse_unsafe(path, "simulate", &plan)?;
     let g = &model.geometry;
-    let card = Card::new(&plan.setpoints, &scenario.controller);
+    let card = Card::load(
+        model,
+        &trajectory,
+        &plan.setpoints,
+        &scenario.controller,
+        scenario.simulation.gravity_m_s2,
+    );
     let start = trajectory.samples[0].pose;
     let mut rig = SimRig::new(model, &start, scenario.simulation)
         .with_context(|| path.display().to_string())?;

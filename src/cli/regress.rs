@@ -27,6 +27,7 @@ pub fn regress_cmd(
     }
     rows.extend(regress::chapter6_single_axis(model, scenarios).map_err(anyhow::Error::msg)?);
     rows.extend(regress::chapter6_mixed(model, scenarios).map_err(anyhow::Error::msg)?);
+    rows.extend(regress::corrected_mixed(model, scenarios).map_err(anyhow::Error::msg)?);
     if let Some(run) = run {
         run.finish(serde_json::json!({
             "command": "regress",

@@ -92,7 +92,7 @@ pub fn scenario_cmd(
         );
     }
     if let Some(budget) = &study.budget {
-        print_budget(budget);
+        print_budget(budget, study.budget_vs_expected.as_ref());
     }
     if let Some(numerical) = &study.numerical_rms {
         print!(
@@ -144,8 +144,25 @@ pub fn open_viewer(file: &Path) -> Result<()> {
     }
 }
 
-fn print_budget(budget: &study::Budget) {
-    println!("\nerror budget (RMS change of the record with the source removed; m/s², rad/s):");
+fn print_budget(budget: &study::Budget, against_expected: Option<&study::Budget>) {
+    print_budget_table(
+        "error budget against eqs. 6.1/6.2 (RMS change of the record with the source removed; m/s², rad/s):",
+        budget,
+    );
+    if let Some(e) = against_expected {
+        print_budget_table(
+            "against the corrected expectation (`twin expected`; the record's change less the expectation's):",
+            e,
+        );
+    }
+    println!();
+    for c in 0..6 {
+        println!("{}", budget.conclusion(c));
+    }
+}
+
+fn print_budget_table(title: &str, budget: &study::Budget) {
+    println!("\n{title}");
     print!("{:<20}", "source");
     for name in study::AXES {
         print!(" {name:>11}");
@@ -165,8 +182,5 @@ fn print_budget(budget: &study::Budget) {
     line("sum of sources", &budget.explained);
     line("remainder", &budget.remainder);
     line("all removed", &budget.all_removed);
-    println!();
-    for c in 0..6 {
-        println!("{}", budget.conclusion(c));
-    }
+    line("sensor's own", &budget.sensor_own);
 }

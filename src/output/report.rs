@@ -117,8 +117,25 @@ pub fn json(study: &Study, scenario: &Scenario) -> Value {
             "sum_of_contributions_rms": per_axis(&b.explained),
             "remainder_rms": per_axis(&b.remainder),
             "all_removed_rms": per_axis(&b.all_removed),
+            "sensor_own_rms": per_axis(&b.sensor_own),
             "how": study::COMBINATION,
         });
+        if let Some(e) = &study.budget_vs_expected {
+            let mut against: Map<String, Value> = Source::ALL
+                .iter()
+                .zip(&e.contributions)
+                .map(|(s, c)| (s.key().to_string(), per_axis(c)))
+                .collect();
+            for (key, values) in [
+                ("total_rms", &e.total),
+                ("sensor_own_rms", &e.sensor_own),
+                ("remainder_rms", &e.remainder),
+                ("all_removed_rms", &e.all_removed),
+            ] {
+                against.insert(key.to_string(), per_axis(values));
+            }
+            report["budget_vs_expected"] = Value::Object(against);
+        }
         report["dominant"] = Value::Object(dominant);
         report["conclusion"] = Value::Object(conclusion);
     }

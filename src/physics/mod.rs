@@ -149,6 +149,7 @@ enum Drive<'a> {
     Servo {
         setpoint: &'a [f64; 6],
         setpoint_velocity: &'a [f64; 6],
+        feedforward: &'a [f64; 6],
     },
     /// The actuators apply these efforts.
     Effort(&'a [f64; 6]),
@@ -294,19 +295,41 @@ impl SimRig {
         self.advance(Drive::Servo {
             setpoint,
             setpoint_velocity,
+            feedforward: &[0.0; 6],
         })
     }
 
     /// One step following `card` from the rig's time: [`SimRig::step`] toward the
     /// card's set-point at [`SimRig::servo_lead_s`] into the step, with its rate at the
-    /// step's middle as the feed-forward. The implicit spring and damping act at the
-    /// end of each of rapier's substeps; the feed-forward force Kd q̇_sp is explicit,
-    /// constant over the step, so its impulse is the continuous law's when q̇_sp is
-    /// taken at the middle.
+    /// step's middle as the feed-forward, and the feed-forward efforts: the
+    /// acceleration's, Ka q̈_sp, and the card's loaded ones ([`Card::feedforward`]),
+    /// both at the step's middle. The implicit spring and damping act at the end of
+    /// each of rapier's substeps; the feed-forward forces are explicit, constant over
+    /// the step, so their impulse is the continuous law's when taken at the middle.
     pub fn follow(&mut self, card: &Card) -> Result<StepReport, PhysicsError> {
         let setpoint = card.setpoint(self.time_s + self.servo_lead_s());
-        let (_, velocity) = card.setpoint_and_velocity(self.time_s + 0.5 * self.options.dt_s);
-        self.step(&setpoint, &velocity)
+        let middle = self.time_s + 0.5 * self.options.dt_s;
+        let (_, velocity, acceleration) = card.setpoint_velocity_acceleration(middle);
+        let loaded = card.feedforward(middle);
+        let feedforward = std::array::from_fn(|c| {
+            let (ka, _) = self.feedforward_gain(c);
+            ka * acceleration[c] + loaded[c]
+        });
+        self.advance(Drive::Servo {
+            setpoint: &setpoint,
+            setpoint_velocity: &velocity,
+            feedforward: &feedforward,
+        })
+    }
+
+    /// The acceleration feed-forward gain of actuator `c` and whether it is prismatic.
+    fn feedforward_gain(&self, c: usize) -> (f64, bool) {
+        let g = &self.options.gains;
+        if self.actuators[c].prismatic {
+            (g.prismatic_ka_n_s2_m, true)
+        } else {
+            (g.revolute_ka_nm_s2_rad, false)
+        }
     }
 
     /// When in a step the servos' set-point acts (s after its start). rapier applies
@@ -328,12 +351,13 @@ impl SimRig {
 
     fn advance(&mut self, drive_mode: Drive) -> Result<StepReport, PhysicsError> {
         STEPS_TAKEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let (setpoint, setpoint_velocity) = match drive_mode {
+        let (setpoint, setpoint_velocity, feedforward) = match drive_mode {
             Drive::Servo {
                 setpoint,
                 setpoint_velocity,
-            } => (*setpoint, *setpoint_velocity),
-            Drive::Effort(_) => ([0.0; 6], [0.0; 6]),
+                feedforward,
+            } => (*setpoint, *setpoint_velocity, *feedforward),
+            Drive::Effort(_) => ([0.0; 6], [0.0; 6], [0.0; 6]),
         };
         let gains = self.options.gains;
         let dt = self.options.dt_s;
@@ -357,7 +381,8 @@ impl SimRig {
             let a = self.actuators[c];
             let (q, v) = self.encoder(&a);
             let (kp, kd) = self.gains_of(&a, &gains);
-            let predicted = kp * (setpoint[c] - q - dt * v) + kd * (setpoint_velocity[c] - v);
+            let predicted =
+                kp * (setpoint[c] - q - dt * v) + kd * (setpoint_velocity[c] - v) + feedforward[c];
             let mut drive = None;
             if let Drive::Effort(effort) = drive_mode {
                 report.effort_saturated[c] = effort[c].abs() > a.effort;
@@ -386,7 +411,7 @@ impl SimRig {
             if let Some(l) = mb.link_mut(link) {
                 l.joint.set_spring(axis_index, k, setpoint[c]);
             }
-            let force = drive.unwrap_or(kd * setpoint_velocity[c]);
+            let force = drive.unwrap_or(kd * setpoint_velocity[c] + feedforward[c]);
             self.apply_joint_force(&a, force);
         }
         self.world.step();
@@ -400,29 +425,12 @@ impl SimRig {
             let (kp, kd) = self.gains_of(&a, &gains);
             report.position[c] = q;
             report.velocity[c] = v;
-            report.effort[c] =
-                explicit[c].unwrap_or(kp * (setpoint[c] - q) + kd * (setpoint_velocity[c] - v));
+            report.effort[c] = explicit[c].unwrap_or(
+                kp * (setpoint[c] - q) + kd * (setpoint_velocity[c] - v) + feedforward[c],
+            );
         }
         report.closure_gap_m = self.closure_gaps();
-        let after = self.plate_velocity();
-        // rapier's substeps are symplectic Euler: a velocity it reports is the mean
-        // over the substep that ended, that of h/2 before its end. So the step's mean
-        // acceleration, from two such velocities, is that of dt/2 + h/2 before the
-        // step's end, and the end's is extrapolated from the last two means (second
-        // order); the angular velocity is carried on by h/2 with it.
-        let h = dt / self.options.solver_iterations as f64;
-        let mean = ((after.0 - before.0) / dt, (after.1 - before.1) / dt);
-        let ahead = (0.5 * dt + 0.5 * h) / dt;
-        let (linear, angular) = match self.last_mean_accel {
-            Some((l, a)) => (mean.0 + ahead * (mean.0 - l), mean.1 + ahead * (mean.1 - a)),
-            None => mean,
-        };
-        self.last_mean_accel = Some(mean);
-        report.plate = PlateMotion {
-            com_accel_m_s2: linear,
-            ang_accel_rad_s2: angular,
-            ..self.plate_motion(after.1 + 0.5 * h * angular)
-        };
+        report.plate = self.plate_motion_since(before);
         for (c, a) in self.actuators.iter().enumerate() {
             for (what, value) in [
                 ("encoder position", report.position[c]),
@@ -445,6 +453,30 @@ impl SimRig {
             });
         }
         Ok(report)
+    }
+
+    /// The plate's motion at the end of the step that started with velocities
+    /// `before`. rapier's substeps are symplectic Euler: a velocity it reports is the
+    /// mean over the substep that ended, that of h/2 before its end. So the step's mean
+    /// acceleration, from two such velocities, is that of dt/2 + h/2 before the step's
+    /// end, and the end's is extrapolated from the last two means (second order); the
+    /// angular velocity is carried on by h/2 with it.
+    fn plate_motion_since(&mut self, before: (Vector3<f64>, Vector3<f64>)) -> PlateMotion {
+        let dt = self.options.dt_s;
+        let after = self.plate_velocity();
+        let h = dt / self.options.solver_iterations as f64;
+        let mean = ((after.0 - before.0) / dt, (after.1 - before.1) / dt);
+        let ahead = (0.5 * dt + 0.5 * h) / dt;
+        let (linear, angular) = match self.last_mean_accel {
+            Some((l, a)) => (mean.0 + ahead * (mean.0 - l), mean.1 + ahead * (mean.1 - a)),
+            None => mean,
+        };
+        self.last_mean_accel = Some(mean);
+        PlateMotion {
+            com_accel_m_s2: linear,
+            ang_accel_rad_s2: angular,
+            ..self.plate_motion(after.1 + 0.5 * h * angular)
+        }
     }
 
     /// Post-step projection onto the closure constraints (see
@@ -480,14 +512,24 @@ impl SimRig {
         self.forward_kinematics();
     }
 
-    /// Holds `setpoint` for `duration_s`, then restarts the clock at zero: the rig at
-    /// rest on its servos, as a test begins.
-    pub fn settle(&mut self, setpoint: &[f64; 6], duration_s: f64) -> Result<(), PhysicsError> {
+    /// Holds `card`'s first point, with the effort that holds it ([`Card::holding`]),
+    /// for `duration_s`, then restarts the clock at zero: the rig at rest on its
+    /// servos, as a test begins.
+    pub fn settle(&mut self, card: &Card, duration_s: f64) -> Result<(), PhysicsError> {
         let steps = (duration_s / self.options.dt_s).round() as usize;
+        let (setpoint, feedforward) = (card.setpoint(0.0), card.holding());
         for _ in 0..steps {
-            self.step(setpoint, &[0.0; 6])?;
+            self.advance(Drive::Servo {
+                setpoint: &setpoint,
+                setpoint_velocity: &[0.0; 6],
+                feedforward: &feedforward,
+            })?;
         }
         self.time_s = 0.0;
+        // The acceleration's extrapolation carries the last step's trend on; the
+        // settling's is not the motion's, and carried across the start it would double
+        // a step in the commanded acceleration there.
+        self.last_mean_accel = None;
         Ok(())
     }
 
@@ -575,7 +617,7 @@ pub const SETTLE_S: f64 = 0.5;
 /// Runs `rig` for `duration_s`, its servos following `card`, after settling it on the
 /// card's first point for [`SETTLE_S`].
 pub fn simulate(rig: &mut SimRig, card: &Card, duration_s: f64) -> SimRun {
-    if let Err(error) = rig.settle(&card.setpoint(0.0), SETTLE_S) {
+    if let Err(error) = rig.settle(card, SETTLE_S) {
         return SimRun {
             samples: Vec::new(),
             error: Some(error),

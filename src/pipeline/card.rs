@@ -1,23 +1,37 @@
 //! Stage 4 of the pipeline, the motion card (DIGEST §6: NI PCI-7356 in contoured-move
 //! mode): it takes the set-point table, plays point k at k · `actual_interval_s` (the
-//! thesis measured 10.12 ms for a commanded 10 ms), and interpolates between points,
-//! with a cubic spline through the points (Catmull–Rom, from the `splines` crate) or
+//! thesis measured 10.12 ms for a commanded 10 ms), and interpolates between points:
+//! a Catmull–Rom cubic (the `splines` crate), a C² cubic spline (`ndarray-interp`), or
 //! straight lines. Before the first point and after the last it holds them.
 //!
-//! The card's output is what the servos (simulated or real) are asked to follow.
+//! The card's output is what the servos (simulated or real) are asked to follow, with
+//! the feed-forward efforts loaded beside the points ([`Card::with_feedforward`]).
 
+use ndarray::{Array1, Array2, Ix2, OwnedRepr};
+use ndarray_interp::interp1d::cubic_spline::{
+    BoundaryCondition, CubicSpline, CubicSplineStrategy, RowBoundary, SingleBoundary,
+};
+use ndarray_interp::interp1d::{Interp1D, Interp1DBuilder};
 use serde::Deserialize;
 use splines::{Interpolation as SplineKind, Key, Spline};
 
+use super::feedforward;
+use super::profile::Trajectory;
 use super::setpoints::SetpointTable;
 use crate::config::{self, Invalid};
+use crate::model::{RigModel, kinematics};
 
 /// The motion card's interpolation between buffered contour points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Interpolation {
-    /// A cubic (Catmull–Rom) spline through the points, as contoured moves spline them.
+    /// A cubic (Catmull–Rom) spline through the points: continuous velocity, but an
+    /// acceleration that is linear in each interval and jumps at every point.
     Cubic,
+    /// A C² cubic spline through the points (continuous acceleration), the card
+    /// starting from rest (zero slope at the first point, which the card held) and
+    /// not-a-knot at the last: what a contouring that splines its whole buffer gives.
+    C2Cubic,
     /// Straight lines between points.
     Linear,
 }
@@ -31,11 +45,31 @@ pub struct Controller {
     pub actual_interval_s: f64,
     /// Interpolation between points.
     pub interpolation: Interpolation,
+    /// The table is planned for the interval the card really plays (`retime`): point k
+    /// is the pose at k · `actual_interval_s`, so the card, slow as it is, plays the
+    /// profile on time.
+    pub retime: bool,
+    /// The servos add the rig's own inverse dynamics along the plan
+    /// ([`crate::pipeline::feedforward`]) to their force (`servo.model_feedforward`).
+    pub model_feedforward: bool,
 }
 
-/// The gains of the card's six servo loops (PD on position, with the set-point's
-/// velocity as feed-forward in the D term); the physics twin applies them at each
-/// actuator ([`crate::physics::SimRig::step`]).
+impl Controller {
+    /// The interval the set-point table is planned at: the actual one when re-timed,
+    /// else the commanded one.
+    pub fn planning_interval_s(&self) -> f64 {
+        if self.retime {
+            self.actual_interval_s
+        } else {
+            self.contour_interval_s
+        }
+    }
+}
+
+/// The gains of the card's six servo loops: PD on position, with the set-point's
+/// velocity as feed-forward in the D term and its acceleration times `*_ka` as
+/// acceleration feed-forward (the card family's Kvff and Aff terms); the physics twin
+/// applies them at each actuator ([`crate::physics::SimRig::step`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ServoGains {
     /// Prismatic stiffness (N/m) (default 47 600: a 20 Hz loop on 3 kg).
@@ -46,6 +80,11 @@ pub struct ServoGains {
     pub revolute_kp_nm_rad: f64,
     /// Revolute damping (N·m·s/rad) (default 140: ζ = 0.7).
     pub revolute_kd_nm_s_rad: f64,
+    /// Prismatic acceleration feed-forward (N per m/s²: an effective mass) (default 0).
+    pub prismatic_ka_n_s2_m: f64,
+    /// Revolute acceleration feed-forward (N·m per rad/s²: an effective inertia)
+    /// (default 0).
+    pub revolute_ka_nm_s2_rad: f64,
 }
 
 impl Default for ServoGains {
@@ -55,6 +94,8 @@ impl Default for ServoGains {
             prismatic_kd_n_s_m: 530.0,
             revolute_kp_nm_rad: 12_700.0,
             revolute_kd_nm_s_rad: 140.0,
+            prismatic_ka_n_s2_m: 0.0,
+            revolute_ka_nm_s2_rad: 0.0,
         }
     }
 }
@@ -69,6 +110,8 @@ pub struct ControllerToml {
     #[serde(default = "default_interpolation")]
     interpolation: Interpolation,
     #[serde(default)]
+    retime: bool,
+    #[serde(default)]
     servo: ServoToml,
 }
 
@@ -79,6 +122,10 @@ struct ServoToml {
     prismatic_kd_n_s_m: Option<f64>,
     revolute_kp_nm_rad: Option<f64>,
     revolute_kd_nm_s_rad: Option<f64>,
+    prismatic_ka_n_s2_m: Option<f64>,
+    revolute_ka_nm_s2_rad: Option<f64>,
+    #[serde(default)]
+    model_feedforward: bool,
 }
 
 impl Default for ControllerToml {
@@ -86,6 +133,7 @@ impl Default for ControllerToml {
         Self {
             contour_interval_ms: default_contour_interval_ms(),
             actual_interval_ms: None,
+            retime: false,
             servo: ServoToml::default(),
             interpolation: default_interpolation(),
         }
@@ -118,16 +166,23 @@ impl ControllerToml {
             contour_interval_s,
             actual_interval_s,
             interpolation: self.interpolation,
+            retime: self.retime,
+            model_feedforward: self.servo.model_feedforward,
         })
     }
 
-    /// The servo gains: each > 0 (a servo without stiffness or damping does not hold
-    /// the rig), [`ServoGains::default`] where not given.
+    /// The servo gains: each PD gain > 0 (a servo without stiffness or damping does not
+    /// hold the rig), each feed-forward gain ≥ 0, [`ServoGains::default`] where not
+    /// given.
     pub fn servo_gains(&self) -> Result<ServoGains, Invalid> {
         let d = ServoGains::default();
         let s = &self.servo;
         let gain = |key: &str, v: Option<f64>, default: f64| {
             v.map_or(Ok(default), |v| config::positive(key, v))
+                .map_err(|e| e.under("servo"))
+        };
+        let feedforward = |key: &str, v: Option<f64>| {
+            v.map_or(Ok(0.0), |v| config::non_negative(key, v))
                 .map_err(|e| e.under("servo"))
         };
         Ok(ServoGains {
@@ -147,60 +202,137 @@ impl ControllerToml {
                 s.revolute_kd_nm_s_rad,
                 d.revolute_kd_nm_s_rad,
             )?,
+            prismatic_ka_n_s2_m: feedforward("prismatic_ka_n_s2_m", s.prismatic_ka_n_s2_m)?,
+            revolute_ka_nm_s2_rad: feedforward("revolute_ka_nm_s2_rad", s.revolute_ka_nm_s2_rad)?,
         })
     }
+}
+
+/// A C² cubic spline over time through rows of six values.
+type C2Spline =
+    Interp1D<OwnedRepr<f64>, OwnedRepr<f64>, Ix2, CubicSplineStrategy<OwnedRepr<f64>, Ix2>>;
+
+/// How the card joins its points: per actuated joint over played time.
+#[derive(Clone, Debug)]
+enum Curve {
+    /// The `splines` crate's Catmull–Rom or linear keys, one spline per joint.
+    Keys(Vec<Spline<f64, f64>>),
+    /// One C² cubic spline through all six columns (`ndarray-interp`; shared, as the
+    /// crate's interpolator is not `Clone`).
+    C2(std::sync::Arc<C2Spline>),
 }
 
 /// The motion card loaded with one set-point table.
 #[derive(Clone, Debug)]
 pub struct Card {
-    /// One spline per actuated joint [Δd1 Δd2 Δd3 θ1 θ2 θ3] over played time.
-    splines: Vec<Spline<f64, f64>>,
+    curve: Curve,
     /// The interval the card really plays points at (s).
     pub actual_interval_s: f64,
     /// Number of points.
     pub points: usize,
     /// The last point, held after the table ends.
     last: [f64; 6],
+    /// Feed-forward effort per point (N, N·m), linear between points; empty for none.
+    feedforward: Vec<[f64; 6]>,
+    /// The feed-forward effort that holds the first point at rest (N, N·m).
+    holding: [f64; 6],
 }
 
 impl Card {
     /// Loads `table` into a card that runs as `controller` says.
     ///
-    /// The cubic's end segments are extended linearly (a Catmull–Rom spline needs a
-    /// neighbour beyond each end), so the first and last segments take the chord's
-    /// slope at their outer point.
+    /// The Catmull–Rom's end segments are extended linearly (it needs a neighbour
+    /// beyond each end), so the first and last segments take the chord's slope at
+    /// their outer point.
     pub fn new(table: &SetpointTable, controller: &Controller) -> Self {
         let dt = controller.actual_interval_s;
         let n = table.points.len();
-        let kind = match controller.interpolation {
-            Interpolation::Cubic => SplineKind::CatmullRom,
-            Interpolation::Linear => SplineKind::Linear,
+        let curve = match controller.interpolation {
+            Interpolation::C2Cubic if n >= 3 => {
+                Curve::C2(std::sync::Arc::new(c2_spline(table, dt)))
+            }
+            Interpolation::Linear | Interpolation::C2Cubic => {
+                Curve::Keys(key_splines(table, dt, SplineKind::Linear))
+            }
+            Interpolation::Cubic => Curve::Keys(key_splines(table, dt, SplineKind::CatmullRom)),
         };
-        let splines = (0..6)
-            .map(|c| {
-                let value = |k: usize| table.points[k][c];
-                let mut keys: Vec<Key<f64, f64>> = (0..n)
-                    .map(|k| Key::new(k as f64 * dt, value(k), kind))
-                    .collect();
-                if n >= 2 {
-                    keys.insert(0, Key::new(-dt, 2.0 * value(0) - value(1), kind));
-                    keys.push(Key::new(
-                        n as f64 * dt,
-                        2.0 * value(n - 1) - value(n - 2),
-                        kind,
-                    ));
-                }
-                Spline::from_vec(keys)
-            })
-            .collect();
         let last = table.points.last().copied().unwrap_or([0.0; 6]);
         Self {
-            splines,
+            curve,
             actual_interval_s: dt,
             points: n,
             last,
+            feedforward: Vec::new(),
+            holding: [0.0; 6],
         }
+    }
+
+    /// Loads `table`, planned from `trajectory`, into the card `controller` describes,
+    /// with the rig's own inverse dynamics at every point as played when the
+    /// controller asks for the model feed-forward
+    /// ([`feedforward::model_efforts`]): point k is played at k · `actual_interval_s`
+    /// and is the pose at k · `table.interval_s` of the profile, so the efforts are for
+    /// the profile at the pace the card really plays it. Where the model is singular
+    /// the point has none.
+    pub fn load(
+        model: &RigModel,
+        trajectory: &Trajectory,
+        table: &SetpointTable,
+        controller: &Controller,
+        gravity_z_m_s2: f64,
+    ) -> Self {
+        let card = Self::new(table, controller);
+        if !controller.model_feedforward {
+            return card;
+        }
+        let pace = table.interval_s / controller.actual_interval_s;
+        let pose_at = |t: f64| trajectory.pose_at(t * pace);
+        let times: Vec<f64> = (0..table.points.len())
+            .map(|k| k as f64 * controller.actual_interval_s)
+            .collect();
+        let efforts = feedforward::model_efforts(model, &pose_at, &times, gravity_z_m_s2)
+            .into_iter()
+            .map(|e| e.unwrap_or([0.0; 6]))
+            .collect();
+        let start = crate::model::Pose::from_vector(&trajectory.pose_at(0.0));
+        let holding = kinematics::static_actuator_forces(model, &start, gravity_z_m_s2)
+            .map_or([0.0; 6], |f| std::array::from_fn(|c| f[c]));
+        Self {
+            holding,
+            ..card.with_feedforward(efforts)
+        }
+    }
+
+    /// The feed-forward effort that holds the first point at rest, before the card
+    /// starts (N, N·m): the model's static efforts with the model feed-forward, else
+    /// zero.
+    pub fn holding(&self) -> [f64; 6] {
+        self.holding
+    }
+
+    /// The card with `efforts` (one per point, N and N·m) added to the servos' force as
+    /// the points are played, linear between them and held after the last.
+    pub fn with_feedforward(mut self, efforts: Vec<[f64; 6]>) -> Self {
+        self.feedforward = efforts;
+        self
+    }
+
+    /// The feed-forward effort loaded with each point (N, N·m); empty without one.
+    pub fn feedforward_points(&self) -> &[[f64; 6]] {
+        &self.feedforward
+    }
+
+    /// The feed-forward effort at `t_s` (N, N·m): zero without one.
+    pub fn feedforward(&self, t_s: f64) -> [f64; 6] {
+        let n = self.feedforward.len();
+        if n == 0 {
+            return [0.0; 6];
+        }
+        let x = (t_s / self.actual_interval_s).clamp(0.0, (n - 1) as f64);
+        let k = (x.floor() as usize).min(n.saturating_sub(2));
+        let u = x - k as f64;
+        let (a, b) = (self.feedforward[k], self.feedforward[(k + 1).min(n - 1)]);
+        std::array::from_fn(|c| a[c] + u * (b[c] - a[c]))
     }
 
     /// Time at which the card plays its last point (s).
@@ -208,19 +340,28 @@ impl Card {
         self.points.saturating_sub(1) as f64 * self.actual_interval_s
     }
 
-    /// The set-point at `t_s` and its rate, the rate by a central difference of the
-    /// card's output (one-sided at t = 0): what the servos follow, with feed-forward.
-    pub fn setpoint_and_velocity(&self, t_s: f64) -> ([f64; 6], [f64; 6]) {
-        const DIFF_S: f64 = 1e-6;
-        let (ahead, behind) = (
-            self.setpoint(t_s + DIFF_S),
-            self.setpoint((t_s - DIFF_S).max(0.0)),
+    /// The set-point at `t_s`, its rate and its acceleration, by central differences of
+    /// the card's output (moved inside the played span at its ends): what the servos
+    /// follow, with feed-forward.
+    pub fn setpoint_velocity_acceleration(&self, t_s: f64) -> ([f64; 6], [f64; 6], [f64; 6]) {
+        const DIFF_S: f64 = 1e-5;
+        let centre = t_s.max(DIFF_S);
+        let (ahead, here, behind) = (
+            self.setpoint(centre + DIFF_S),
+            self.setpoint(centre),
+            self.setpoint(centre - DIFF_S),
         );
-        let span = t_s + DIFF_S - (t_s - DIFF_S).max(0.0);
         (
             self.setpoint(t_s),
-            std::array::from_fn(|c| (ahead[c] - behind[c]) / span),
+            std::array::from_fn(|c| (ahead[c] - behind[c]) / (2.0 * DIFF_S)),
+            std::array::from_fn(|c| (ahead[c] - 2.0 * here[c] + behind[c]) / (DIFF_S * DIFF_S)),
         )
+    }
+
+    /// The set-point at `t_s` and its rate (see [`Card::setpoint_velocity_acceleration`]).
+    pub fn setpoint_and_velocity(&self, t_s: f64) -> ([f64; 6], [f64; 6]) {
+        let (q, v, _) = self.setpoint_velocity_acceleration(t_s);
+        (q, v)
     }
 
     /// The set-point the card outputs at `t_s` (changes from home: m, m, m, rad, rad, rad).
@@ -230,9 +371,67 @@ impl Card {
         }
         let t = t_s.max(0.0);
         let mut out = [0.0; 6];
-        for (o, spline) in out.iter_mut().zip(&self.splines) {
-            *o = spline.clamped_sample(t).unwrap_or(0.0);
+        match &self.curve {
+            Curve::Keys(splines) => {
+                for (o, spline) in out.iter_mut().zip(splines) {
+                    *o = spline.clamped_sample(t).unwrap_or(0.0);
+                }
+            }
+            Curve::C2(spline) => {
+                if let Ok(row) = spline.interp(t) {
+                    for (o, v) in out.iter_mut().zip(row.iter()) {
+                        *o = *v;
+                    }
+                }
+            }
         }
         out
     }
+}
+
+/// One `splines` spline per joint through the points at k · `dt`, with a point beyond
+/// each end on the chord's extension.
+fn key_splines(
+    table: &SetpointTable,
+    dt: f64,
+    kind: SplineKind<f64, f64>,
+) -> Vec<Spline<f64, f64>> {
+    let n = table.points.len();
+    (0..6)
+        .map(|c| {
+            let value = |k: usize| table.points[k][c];
+            let mut keys: Vec<Key<f64, f64>> = (0..n)
+                .map(|k| Key::new(k as f64 * dt, value(k), kind))
+                .collect();
+            if n >= 2 {
+                keys.insert(0, Key::new(-dt, 2.0 * value(0) - value(1), kind));
+                keys.push(Key::new(
+                    n as f64 * dt,
+                    2.0 * value(n - 1) - value(n - 2),
+                    kind,
+                ));
+            }
+            Spline::from_vec(keys)
+        })
+        .collect()
+}
+
+/// The C² cubic spline through the points at k · `dt` (at least three), zero slope at
+/// the first point and not-a-knot at the last.
+fn c2_spline(table: &SetpointTable, dt: f64) -> C2Spline {
+    let n = table.points.len();
+    let data = Array2::from_shape_fn((n, 6), |(k, c)| table.points[k][c]);
+    let x = Array1::from_shape_fn(n, |k| k as f64 * dt);
+    let boundary = BoundaryCondition::Individual(Array2::from_elem(
+        (1, 6),
+        RowBoundary::Mixed {
+            left: SingleBoundary::Clamped,
+            right: SingleBoundary::NotAKnot,
+        },
+    ));
+    Interp1DBuilder::new(data)
+        .x(x)
+        .strategy(CubicSpline::new().boundary(boundary))
+        .build()
+        .expect("at least three points at increasing times")
 }

@@ -234,6 +234,43 @@ pub struct Trajectory {
     pub samples: Vec<Sample>,
 }
 
+impl Trajectory {
+    /// The pose at any time `t_s`, as [Px Py Pz α β γ] (m, rad): between samples the
+    /// cubic Hermite through their poses and velocities (error O(h⁴), far below the
+    /// integration's own); outside the profile the end sample carried on with its
+    /// velocity and acceleration (the acceleration from the two end velocities): for a
+    /// card point that falls just past the profile's end, and for differences in time
+    /// across its ends. (The card itself holds its first point before the start.)
+    pub fn pose_at(&self, t_s: f64) -> Vector6<f64> {
+        let s = &self.samples;
+        let h = self.sample_interval_s;
+        let n = s.len();
+        if n < 2 {
+            return s[0].pose.to_vector();
+        }
+        let x = t_s / h;
+        let carried = |end: &Sample, other: &Sample| {
+            let d = t_s - end.time_s;
+            let accel = (end.velocity - other.velocity) / (end.time_s - other.time_s);
+            end.pose.to_vector() + end.velocity * d + accel * (0.5 * d * d)
+        };
+        if x <= 0.0 {
+            return carried(&s[0], &s[1]);
+        }
+        if x >= (n - 1) as f64 {
+            return carried(&s[n - 1], &s[n - 2]);
+        }
+        let k = x.floor() as usize;
+        let u = x - k as f64;
+        let (a, b) = (&s[k], &s[k + 1]);
+        let (u2, u3) = (u * u, u * u * u);
+        a.pose.to_vector() * (2.0 * u3 - 3.0 * u2 + 1.0)
+            + a.velocity * ((u3 - 2.0 * u2 + u) * h)
+            + b.pose.to_vector() * (-2.0 * u3 + 3.0 * u2)
+            + b.velocity * ((u3 - u2) * h)
+    }
+}
+
 /// A profile value that is not a finite number.
 #[derive(Debug, thiserror::Error, PartialEq)]
 #[error("profile.{key} = \"{text}\" is {value} at t = {time_s} s; expected a finite number")]

@@ -12,7 +12,7 @@ use std::io::Write;
 use rayon::prelude::*;
 
 use crate::model::kinematics::{self, JointState};
-use crate::model::{JointLimit, RigModel};
+use crate::model::{JointLimit, Pose, RigModel};
 use crate::pipeline::profile::Trajectory;
 
 /// Which joint of a leg.
@@ -172,12 +172,19 @@ fn derivative(values: &[f64], k: usize, h: f64) -> f64 {
 }
 
 /// Runs stages 2 and 3: IK of every sample, the limit check, and the set-points every
-/// `contour_interval_s` (a whole multiple of the trajectory's sample interval).
-pub fn plan(model: &RigModel, trajectory: &Trajectory, contour_interval_s: f64) -> Plan {
+/// `interval_s`. At a whole multiple of the trajectory's sample interval the points are
+/// samples; at any other interval (a table re-timed for the card's actual interval)
+/// point k is the IK of the pose at k · `interval_s` ([`Trajectory::pose_at`]), and the
+/// table runs on to the first point at or past the profile's end, so that the card
+/// plays the whole profile. The limits are checked at every sample, the clashes every
+/// whole number of samples nearest the interval.
+pub fn plan(model: &RigModel, trajectory: &Trajectory, interval_s: f64) -> Plan {
     let g = &model.geometry;
     let h = trajectory.sample_interval_s;
     let home = kinematics::inverse(g, &g.home);
-    let stride = (contour_interval_s / h).round().max(1.0) as usize;
+    let ratio = interval_s / h;
+    let stride = ratio.round().max(1.0) as usize;
+    let on_samples = (ratio - stride as f64).abs() < 1e-9;
     // The interference check runs beside the joint checks.
     let (clashes, joints): (Vec<Clash>, Vec<JointState>) = rayon::join(
         || clashes(model, trajectory, stride),
@@ -233,18 +240,31 @@ pub fn plan(model: &RigModel, trajectory: &Trajectory, contour_interval_s: f64) 
     }
     violations.sort_by(|a, b| a.from_s.total_cmp(&b.from_s).then(a.leg.cmp(&b.leg)));
 
-    let points = joints
-        .iter()
-        .step_by(stride)
-        .map(|j| {
-            let mut row = [0.0; 6];
-            for i in 0..3 {
-                row[i] = j.leg_length_m[i] - home.leg_length_m[i];
-                row[i + 3] = j.theta_rad[i];
-            }
-            row
-        })
-        .collect();
+    let row = |j: &JointState| {
+        let mut row = [0.0; 6];
+        for i in 0..3 {
+            row[i] = j.leg_length_m[i] - home.leg_length_m[i];
+            row[i + 3] = j.theta_rad[i];
+        }
+        row
+    };
+    let (points, interval_s) = if on_samples {
+        (
+            joints.iter().step_by(stride).map(row).collect(),
+            stride as f64 * h,
+        )
+    } else {
+        let end = trajectory.samples.last().map_or(0.0, |s| s.time_s);
+        let count = (end / interval_s - 1e-9).ceil().max(0.0) as usize + 1;
+        let points = (0..count)
+            .into_par_iter()
+            .map(|k| {
+                let pose = Pose::from_vector(&trajectory.pose_at(k as f64 * interval_s));
+                row(&kinematics::inverse(g, &pose))
+            })
+            .collect();
+        (points, interval_s)
+    };
     let names = |f: fn(&crate::model::LegJoints) -> &JointLimit| {
         model.legs.each_ref().map(|l| f(l).joint.clone())
     };
@@ -257,7 +277,7 @@ pub fn plan(model: &RigModel, trajectory: &Trajectory, contour_interval_s: f64) 
         violations,
         clashes,
         setpoints: SetpointTable {
-            interval_s: stride as f64 * h,
+            interval_s,
             points,
             joints: [p1, p2, p3, a1, a2, a3],
         },
@@ -433,14 +453,21 @@ fn collect(
 }
 
 impl SetpointTable {
-    /// Writes the table as CSV for the motion card: `time_s`, then each actuated joint in
-    /// the card's units (prismatic in mm, revolute in degrees, as changes from home), the
-    /// header naming joint and unit.
-    pub fn write_csv(&self, out: impl Write) -> csv::Result<()> {
+    /// Writes the table as CSV for the motion card: `time_s` (the profile time point k
+    /// is the pose of, k · `interval_s`), then each actuated joint in the card's units
+    /// (prismatic in mm, revolute in degrees, as changes from home), the header naming
+    /// joint and unit; with `feedforward` (one row of efforts per point, or empty for
+    /// none) then each joint's feed-forward effort (`_ff_n`, `_ff_nm`).
+    pub fn write_csv(&self, out: impl Write, feedforward: &[[f64; 6]]) -> csv::Result<()> {
         let mut w = csv::Writer::from_writer(out);
         let mut header = vec!["time_s".to_string()];
         for (c, joint) in self.joints.iter().enumerate() {
             header.push(format!("{joint}_{}", if c < 3 { "mm" } else { "deg" }));
+        }
+        if !feedforward.is_empty() {
+            for (c, joint) in self.joints.iter().enumerate() {
+                header.push(format!("{joint}_ff_{}", if c < 3 { "n" } else { "nm" }));
+            }
         }
         w.write_record(&header)?;
         for (k, row) in self.points.iter().enumerate() {
@@ -451,6 +478,9 @@ impl SetpointTable {
                 } else {
                     format!("{:.6}", v.to_degrees())
                 });
+            }
+            if let Some(efforts) = feedforward.get(k) {
+                record.extend(efforts.iter().map(|e| format!("{e:.6}")));
             }
             w.write_record(&record)?;
         }

@@ -12,17 +12,13 @@
 //! 4. white noise of one-sided density N: σ = N √(1/(2 dt)) per step;
 //! 5. the bandwidth: one RC pole at f_c (time constant τ = 1/(2π f_c)), discretised
 //!    exactly for the input the physics step gives, with E = e^{−dt/τ}:
-//!    - the accelerometer's input is the step's mean acceleration, constant over the
-//!      step (the integrator's v⁺ = v + a dt), so a zero-order hold:
-//!      y⁺ = E y + (1 − E) x⁺;
-//!    - the gyro's input is the angular velocity at the step's end, linear over the
-//!      step, so a first-order hold:
-//!      y⁺ = E y + (1 − c) x⁺ + (c − E) x, with c = τ (1 − E)/dt;
-//!
+//!    - both inputs are the values at the step's end (the physics extrapolates the
+//!      acceleration there, [`crate::physics::PlateMotion`]), linear over the step, so
+//!      a first-order hold: y⁺ = E y + (1 − c) x⁺ + (c − E) x, with
+//!      c = τ (1 − E)/dt, the same discretisation as the expectation `twin expected`
+//!      writes (a zero-order hold would lead the signal by half a step, shortening
+//!      the pole's 3.2 ms delay by 0.5 ms);
 //!    - the white noise of step 4 is held over the step: a zero-order hold for both;
-//!
-//!    (a zero-order hold on the gyro would lead the signal by half a step, shortening
-//!    the pole's 3.2 ms delay by 0.5 ms);
 //! 6. range saturation, then the analog output V = V₀ + k x, clamped to the supply;
 //! 7. the DAQ: 16-bit over ±10 V, rounded to the nearest code and clamped;
 //! 8. converted back to physical units with the nominal sensitivity.
@@ -634,12 +630,12 @@ pub fn sample(
         } else {
             // White noise is held over the step: always a zero-order hold.
             state.noise[k] = e * state.noise[k] + (1.0 - e) * noise;
-            state.filter[k] = if k == 0 {
-                e * state.filter[k] + (1.0 - e) * signal
+            let c = if tau > 0.0 {
+                tau * (1.0 - e) / dt_s
             } else {
-                let c = tau * (1.0 - e) / dt_s;
-                e * state.filter[k] + (1.0 - c) * signal + (c - e) * state.input[k]
+                0.0
             };
+            state.filter[k] = e * state.filter[k] + (1.0 - c) * signal + (c - e) * state.input[k];
         }
         state.input[k] = signal;
         let analog_out = state.filter[k] + state.noise[k];

@@ -18,6 +18,7 @@ pub mod cost;
 pub mod regress;
 pub mod rehearse;
 pub mod sweep;
+pub mod tune;
 
 use std::f64::consts::PI;
 
@@ -229,6 +230,9 @@ pub struct Budget {
     pub remainder: [f64; 6],
     /// RMS of the error with every source removed at once.
     pub all_removed: [f64; 6],
+    /// RMS of the sensor's own error, the `noise` and `scale_alignment` contributions
+    /// summed as signals: what a test of the sensor is after.
+    pub sensor_own: [f64; 6],
 }
 
 /// How the budget's contributions combine, in words for the report.
@@ -292,6 +296,12 @@ pub struct Study {
     pub static_reading: [f64; 6],
     /// Where the error against the thesis comes from (when asked for).
     pub budget: Option<Budget>,
+    /// The same against the corrected expectation ([`expected_record`]'s, at the
+    /// record's times): each source's contribution is the change of the record less
+    /// the change of the expectation when it is removed, so gravity, the lever arm and
+    /// the filter count only as far as the expectation misses them. What is left is
+    /// the rig's share and the sensor's own error.
+    pub budget_vs_expected: Option<Budget>,
     /// The engine's numerical error (when asked for, [`Options::convergence`]): per
     /// axis, the RMS change of the noiseless record when the full run's step is made
     /// [`CONVERGENCE_REFINEMENT`] times finer (m/s², rad/s).
@@ -386,12 +396,16 @@ fn command_at(trajectory: &Trajectory, t: f64) -> (Pose, Vector6<f64>, Vector3<f
 }
 
 /// The expected readings from the command at `t`: the thesis's (eqs. 6.1, 6.2) and full
-/// physics (specific force at the sensor point, with gravity and the lever arm).
+/// physics (specific force at the sensor point, with gravity and the lever arm). With
+/// `static_gravity` (sensor axes) the full physics reads that fixed specific force of
+/// gravity instead of g through the commanded attitude (the budget's
+/// `gravity_projection` removed).
 fn expected(
     spec: &ImuSpec,
     trajectory: &Trajectory,
     t: f64,
     gravity: &Vector3<f64>,
+    static_gravity: Option<&Vector3<f64>>,
 ) -> ([f64; 6], [f64; 6]) {
     let (pose, xdot, accel) = command_at(trajectory, t);
     let r = pose.rotation();
@@ -415,7 +429,10 @@ fn expected(
     let p = r * spec.plate_from_sensor.translation.vector;
     let a_point = accel + alpha.cross(&p) + omega.cross(&omega.cross(&p));
     let world_from_sensor: Rotation3<f64> = r * mount;
-    let physics_a = world_from_sensor.transpose() * (a_point - gravity);
+    let physics_a = match static_gravity {
+        None => world_from_sensor.transpose() * (a_point - gravity),
+        Some(up) => world_from_sensor.transpose() * a_point + up,
+    };
     let physics_w = world_from_sensor.transpose() * omega;
     (
         [
@@ -437,12 +454,8 @@ fn expected(
 pub type ExpectedSample = (f64, [f64; 6], [f64; 6]);
 
 /// What the sensor should read of the command, on the DAQ's time base (`twin
-/// expected`): per DAQ sample n at t = n / f_DAQ, the full physics of the commanded
-/// motion at the mounted sensor (specific force with gravity and the lever arm, body
-/// rates; [`expected`]'s second half), through the sensor's known one-pole bandwidth
-/// (discretised exactly for an input linear over the DAQ step: a first-order hold,
-/// y⁺ = E y + (1 − c) x⁺ + (c − E) x with E = e^{−Δt/τ}, c = τ (1 − E)/Δt; started
-/// settled), then in the DAQ's volts, V = V₀ + k x clamped to the supply. An ideal
+/// expected`): per DAQ sample n at t = n / f_DAQ, [`filtered_expectation`] of the
+/// mounted sensor, then in the DAQ's volts, V = V₀ + k x clamped to the supply. An ideal
 /// sensor: no scale, bias or noise, so that what the record differs by is the sensor's
 /// own error.
 pub fn expected_record(
@@ -455,23 +468,64 @@ pub fn expected_record(
     let gravity = Vector3::new(0.0, 0.0, scenario.simulation.gravity_m_s2);
     let dt = 1.0 / spec.daq.sample_rate_hz;
     let n = (scenario.profile.duration_s * spec.daq.sample_rate_hz).round() as usize;
+    let times: Vec<f64> = (0..=n).map(|k| k as f64 * dt).collect();
+    let readings = filtered_expectation(
+        spec,
+        &trajectory,
+        scenario.profile.duration_s,
+        &gravity,
+        None,
+        &times,
+    );
     let triads = [&spec.accel, &spec.gyro];
-    let pole = triads.map(|t| {
+    Ok(times
+        .iter()
+        .zip(readings)
+        .map(|(&t, y)| {
+            let volts = std::array::from_fn(|c| {
+                let triad = triads[c / 3];
+                (triad.zero_v + triad.sensitivity_v * y[c]).clamp(0.0, spec.supply_v)
+            });
+            (t, y, volts)
+        })
+        .collect())
+}
+
+/// The full physics of the commanded motion at the mounted sensor `spec` ([`expected`]'s
+/// second half; with `static_gravity` as there) at uniformly spaced `times`, through the
+/// sensor's known one-pole bandwidth: discretised exactly for an input linear between
+/// the times (a first-order hold, y⁺ = E y + (1 − c) x⁺ + (c − E) x with E = e^{−Δt/τ},
+/// c = τ (1 − E)/Δt), started settled at the first time, as the virtual sensor's filter
+/// starts. The command is held after `duration_s`.
+fn filtered_expectation(
+    spec: &ImuSpec,
+    trajectory: &Trajectory,
+    duration_s: f64,
+    gravity: &Vector3<f64>,
+    static_gravity: Option<&Vector3<f64>>,
+    times: &[f64],
+) -> Vec<[f64; 6]> {
+    let dt = match times {
+        [a, b, ..] => b - a,
+        _ => 0.0,
+    };
+    let pole = [&spec.accel, &spec.gyro].map(|t| {
         let tau = 1.0 / (2.0 * PI * t.bandwidth_hz);
         let e = (-dt / tau).exp();
-        (e, if tau > 0.0 { tau * (1.0 - e) / dt } else { 0.0 })
+        (
+            e,
+            if tau > 0.0 && dt > 0.0 {
+                tau * (1.0 - e) / dt
+            } else {
+                0.0
+            },
+        )
     });
     let mut y = [0.0; 6];
     let mut x_prev = [0.0; 6];
-    let mut out = Vec::with_capacity(n + 1);
-    for k in 0..=n {
-        let t = k as f64 * dt;
-        let (_, x) = expected(
-            spec,
-            &trajectory,
-            t.min(scenario.profile.duration_s),
-            &gravity,
-        );
+    let mut out = Vec::with_capacity(times.len());
+    for (k, &t) in times.iter().enumerate() {
+        let (_, x) = expected(spec, trajectory, t.min(duration_s), gravity, static_gravity);
         for c in 0..6 {
             let (e, cc) = pole[c / 3];
             y[c] = if k == 0 {
@@ -481,13 +535,9 @@ pub fn expected_record(
             };
         }
         x_prev = x;
-        let volts = std::array::from_fn(|c| {
-            let triad = triads[c / 3];
-            (triad.zero_v + triad.sensitivity_v * y[c]).clamp(0.0, spec.supply_v)
-        });
-        out.push((t, y, volts));
+        out.push(y);
     }
-    Ok(out)
+    out
 }
 
 /// Least-squares a cos ωt + b sin ωt + c over samples (t, y); returns the amplitude and
@@ -560,8 +610,7 @@ fn physics_motion(
     let dt = options.dt_s;
     let failed = |e: physics::PhysicsError| StudyError::Failed(e.to_string());
     let mut rig = SimRig::new(model, &trajectory.samples[0].pose, options).map_err(failed)?;
-    rig.settle(&card.setpoint(0.0), physics::SETTLE_S)
-        .map_err(failed)?;
+    rig.settle(card, physics::SETTLE_S).map_err(failed)?;
     let mut plate = Vec::with_capacity(steps);
     let mut trace = Vec::with_capacity(steps);
     let (mut gap, mut track_sq) = (0.0f64, 0.0);
@@ -761,13 +810,7 @@ pub fn run(
     // Stages 1–3, refused if anything would break.
     let trajectory = profile::integrate(&scenario.profile, &model.geometry.home)
         .map_err(|e| StudyError::Failed(e.to_string()))?;
-    let plan: Plan = setpoints::plan(model, &trajectory, scenario.controller.contour_interval_s);
-    if let Some(v) = plan.violations.first() {
-        return Err(StudyError::Unsafe(v.to_string()));
-    }
-    if let Some(c) = plan.clashes.first() {
-        return Err(StudyError::Unsafe(c.to_string()));
-    }
+    let plan = safe_plan(model, scenario, &trajectory)?;
     let dt = scenario.simulation.dt_s;
     let gravity = Vector3::new(0.0, 0.0, scenario.simulation.gravity_m_s2);
     let every = (1.0 / (spec.daq.sample_rate_hz * dt)).round().max(1.0) as usize;
@@ -831,9 +874,14 @@ pub fn run(
     let rows = compared_rows(spec, &trajectory, &records[0], scenario, &gravity, every);
     let minus_g = |c: usize| if c < 3 { static_g[c] } else { 0.0 };
     let axes = axis_studies(&rows, &minus_g, omega_rad_s);
-    let budget = options
-        .budget
-        .then(|| error_budget(&rows, &variants, &records, &minus_g));
+    let budget_against = |reference: &dyn Fn() -> Reference| {
+        options
+            .budget
+            .then(|| error_budget(&variants, &records, &reference()))
+    };
+    let budget = budget_against(&|| Reference::thesis(&rows, &minus_g));
+    let budget_vs_expected =
+        budget_against(&|| Reference::expected(spec, &trajectory, scenario, &static_g, &rows));
     let numerical_rms = if options.convergence {
         let coarse = &motion(MotionKind::without(&[])).plate;
         Some(numerical_rms(
@@ -858,6 +906,7 @@ pub fn run(
         rows,
         axes,
         budget,
+        budget_vs_expected,
         numerical_rms,
         loop_closure_max_m: full.loop_closure_max_m,
         plate_tracking_rms_m: (full.tracking_sq_m2 / steps.max(1) as f64).sqrt(),
@@ -868,6 +917,23 @@ pub fn run(
         runs: variants.len(),
         wall_s: wall.elapsed().as_secs_f64(),
     })
+}
+
+/// Stages 2 and 3 of `trajectory` at the card's planning interval, refused if anything
+/// would break a limit or clash.
+fn safe_plan(
+    model: &RigModel,
+    scenario: &Scenario,
+    trajectory: &Trajectory,
+) -> Result<Plan, StudyError> {
+    let plan = setpoints::plan(model, trajectory, scenario.controller.planning_interval_s());
+    if let Some(v) = plan.violations.first() {
+        return Err(StudyError::Unsafe(v.to_string()));
+    }
+    if let Some(c) = plan.clashes.first() {
+        return Err(StudyError::Unsafe(c.to_string()));
+    }
+    Ok(plan)
 }
 
 /// Every plate motion that `variants` need, run in parallel: the physics twin or the
@@ -888,25 +954,36 @@ fn plate_motions(
     let mut needed: Vec<MotionKind> = variants.iter().map(|v| MotionKind::without(v)).collect();
     needed.sort_unstable();
     needed.dedup();
+    let c = &scenario.controller;
     let fine = needed
         .iter()
         .any(|k| k.every_sample)
         .then(|| setpoints::plan(model, trajectory, scenario.profile.sample_interval_s).setpoints);
+    // A card on time plays a table planned for the commanded interval at that interval.
+    let commanded = (c.retime && needed.iter().any(|k| k.on_time && !k.every_sample))
+        .then(|| setpoints::plan(model, trajectory, c.contour_interval_s).setpoints);
     let card_for = |kind: MotionKind| {
-        let c = &scenario.controller;
-        let table = match (&fine, kind.every_sample) {
-            (Some(table), true) => table,
+        let table = match (&fine, &commanded) {
+            (Some(table), _) if kind.every_sample => table,
+            (_, Some(table)) if kind.on_time => table,
             _ => &plan.setpoints,
         };
+        // How much slower than planned the card plays its points.
         let stretch = if kind.on_time {
             1.0
         } else {
-            c.actual_interval_s / c.contour_interval_s
+            c.actual_interval_s / c.planning_interval_s()
         };
         let mut controller = c.clone();
         controller.contour_interval_s = table.interval_s;
         controller.actual_interval_s = table.interval_s * stretch;
-        Card::new(table, &controller)
+        Card::load(
+            model,
+            trajectory,
+            table,
+            &controller,
+            scenario.simulation.gravity_m_s2,
+        )
     };
     needed
         .par_iter()
@@ -940,7 +1017,13 @@ fn numerical_rms(
     let r = CONVERGENCE_REFINEMENT;
     let mut fine = scenario.clone();
     fine.simulation.dt_s /= r as f64;
-    let card = Card::new(&plan.setpoints, &scenario.controller);
+    let card = Card::load(
+        model,
+        trajectory,
+        &plan.setpoints,
+        &scenario.controller,
+        scenario.simulation.gravity_m_s2,
+    );
     let motion = physics_motion(model, &fine, trajectory, &card, steps * r, 0.0)?;
     let (quiet, dt) = (spec.without_noise(), scenario.simulation.dt_s);
     let gravity = Vector3::new(0.0, 0.0, scenario.simulation.gravity_m_s2);
@@ -1006,6 +1089,7 @@ fn compared_rows(
                 trajectory,
                 time_s.min(scenario.profile.duration_s),
                 gravity,
+                None,
             );
             Row {
                 time_s,
@@ -1063,14 +1147,90 @@ fn budget_variants() -> Vec<Vec<Source>> {
     variants
 }
 
-/// The budget from the records of [`budget_variants`] (`variants[0]` is the full run):
-/// a source's contribution is the change of the record between the variant without it
-/// and the variant that differs from that by the source alone.
+/// What a budget compares the record with, per row and axis: the reference the record
+/// should read, and the reference with a source taken out of it.
+struct Reference {
+    /// The full reference.
+    full: Vec<[f64; 6]>,
+    /// The reference without each source it models.
+    without: Vec<(Source, Vec<[f64; 6]>)>,
+    /// The reference without every source it models.
+    all_removed: Vec<[f64; 6]>,
+}
+
+impl Reference {
+    /// The sources the corrected expectation models.
+    const EXPECTED: [Source; 3] = [
+        Source::GravityProjection,
+        Source::LeverArm,
+        Source::SensorFilter,
+    ];
+
+    /// Eqs. 6.1 and 6.2 as the thesis compares them, plus the static reading
+    /// `minus_g` it removes: a reference that models no source.
+    fn thesis(rows: &[Row], minus_g: &dyn Fn(usize) -> f64) -> Self {
+        let full: Vec<[f64; 6]> = rows
+            .iter()
+            .map(|r| std::array::from_fn(|c| r.thesis[c] + minus_g(c)))
+            .collect();
+        Self {
+            all_removed: full.clone(),
+            full,
+            without: Vec::new(),
+        }
+    }
+
+    /// The corrected expectation ([`filtered_expectation`]) at the times of `rows`, with
+    /// and without each source it models; `static_g` is the reading of gravity at rest.
+    fn expected(
+        spec: &ImuSpec,
+        trajectory: &Trajectory,
+        scenario: &Scenario,
+        static_g: &Vector3<f64>,
+        rows: &[Row],
+    ) -> Self {
+        let times: Vec<f64> = rows.iter().map(|r| r.time_s).collect();
+        let gravity = Vector3::new(0.0, 0.0, scenario.simulation.gravity_m_s2);
+        let expectation = |removed: &[Source]| {
+            let fixed = removed
+                .contains(&Source::GravityProjection)
+                .then_some(static_g);
+            filtered_expectation(
+                &sensor_without(spec, removed),
+                trajectory,
+                scenario.profile.duration_s,
+                &gravity,
+                fixed,
+                &times,
+            )
+        };
+        Self {
+            full: expectation(&[]),
+            without: Self::EXPECTED
+                .iter()
+                .map(|&s| (s, expectation(&[s])))
+                .collect(),
+            all_removed: expectation(&Self::EXPECTED),
+        }
+    }
+
+    /// How the reference changes at row `k`, axis `c`, when `source` is taken out.
+    fn change(&self, source: Source, k: usize, c: usize) -> f64 {
+        self.without
+            .iter()
+            .find(|(s, _)| *s == source)
+            .map_or(0.0, |(_, v)| self.full[k][c] - v[k][c])
+    }
+}
+
+/// The budget from the records of [`budget_variants`] (`variants[0]` is the full run)
+/// against `reference`: a source's contribution is the change of the record between
+/// the variant without it and the variant that differs from that by the source alone,
+/// less the change of the reference without that source.
 fn error_budget(
-    rows: &[Row],
     variants: &[Vec<Source>],
     records: &[Vec<ImuSample>],
-    minus_g: &dyn Fn(usize) -> f64,
+    reference: &Reference,
 ) -> Budget {
     let find = |v: &[Source]| {
         variants
@@ -1079,10 +1239,10 @@ fn error_budget(
             .expect("a budget variant")
     };
     let noiseless = find(&[Source::Noise]);
-    let pairs: Vec<(usize, usize)> = Source::ALL
+    let pairs: Vec<(Source, usize, usize)> = Source::ALL
         .into_iter()
         .map(|s| {
-            match s {
+            let (with, without) = match s {
                 Source::Noise => (0, noiseless),
                 // The perfect servo has a point at every sample: compare it with the
                 // servos given the same card.
@@ -1091,27 +1251,31 @@ fn error_budget(
                     find(&[Source::Noise, s]),
                 ),
                 _ => (noiseless, find(&[Source::Noise, s])),
-            }
+            };
+            (s, with, without)
         })
         .collect();
     let all = find(&Source::ALL);
+    let scale = find(&[Source::Noise, Source::ScaleAlignment]);
+    let rows = reference.full.len();
     let value = |r: usize, k: usize, c: usize| channels(&records[r][k])[c];
-    let error = |r: usize, k: usize, c: usize| value(r, k, c) - minus_g(c) - rows[k].thesis[c];
     let per_axis = |f: &dyn Fn(usize, usize) -> f64| -> [f64; 6] {
-        std::array::from_fn(|c| rms((0..rows.len()).map(|k| f(k, c))))
+        std::array::from_fn(|c| rms((0..rows).map(|k| f(k, c))))
     };
-    let change = |(with, without): (usize, usize), k: usize, c: usize| {
-        value(with, k, c) - value(without, k, c)
+    let change = |(s, with, without): (Source, usize, usize), k: usize, c: usize| {
+        value(with, k, c) - value(without, k, c) - reference.change(s, k, c)
     };
     let explained_at = |k: usize, c: usize| -> f64 { pairs.iter().map(|&p| change(p, k, c)).sum() };
+    let error = |k: usize, c: usize| value(0, k, c) - reference.full[k][c];
     Budget {
         contributions: pairs
             .iter()
             .map(|&p| per_axis(&|k, c| change(p, k, c)))
             .collect(),
-        total: per_axis(&|k, c| error(0, k, c)),
+        total: per_axis(&error),
         explained: per_axis(&explained_at),
-        remainder: per_axis(&|k, c| error(0, k, c) - explained_at(k, c)),
-        all_removed: per_axis(&|k, c| error(all, k, c)),
+        remainder: per_axis(&|k, c| error(k, c) - explained_at(k, c)),
+        all_removed: per_axis(&|k, c| value(all, k, c) - reference.all_removed[k][c]),
+        sensor_own: per_axis(&|k, c| value(0, k, c) - value(scale, k, c)),
     }
 }
