@@ -46,14 +46,26 @@ fn with_the_model_feedforward_there_is_little_left_to_tune() {
     let t = tuned("mixed6_corrected");
     assert!(t.after_rms_m <= t.before_rms_m);
     assert!(t.before_rms_m < 5e-6, "{} m", t.before_rms_m);
-    assert!(t.after.prismatic_ka_n_s2_m < NEXT_TO_NOTHING, "{:?}", t.after);
-    assert!(t.after.revolute_ka_nm_s2_rad < NEXT_TO_NOTHING, "{:?}", t.after);
+    assert!(
+        t.after.prismatic_ka_n_s2_m < NEXT_TO_NOTHING,
+        "{:?}",
+        t.after
+    );
+    assert!(
+        t.after.revolute_ka_nm_s2_rad < NEXT_TO_NOTHING,
+        "{:?}",
+        t.after
+    );
 }
 
 #[test]
 fn twin_tune_prints_the_gains_to_load() {
     let out = common::twin(&["tune", "scenarios/mixed6_corrected.toml"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("plate tracking RMS"), "{text}");
     assert!(text.contains("[controller.servo]"), "{text}");

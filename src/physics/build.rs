@@ -76,6 +76,7 @@ impl SimRig {
             home_length_m: kinematics::inverse(g, &g.home).leg_length_m,
             joint_names: model.joints.iter().map(|j| j.name.clone()).collect(),
             last_mean_accel: None,
+            settled_with: None,
             time_s: 0.0,
         };
         rig.assemble(model, &q, start, &joint_handles, ball_handle);

@@ -178,6 +178,8 @@ pub struct SimRig {
     /// The plate's mean linear and angular acceleration over the last step (world
     /// axes), for extrapolating the next step's end.
     last_mean_accel: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// The feed-forward effort the rig settled with, until the first step after it.
+    settled_with: Option<[f64; 6]>,
     /// Simulated time (s).
     pub time_s: f64,
 }
@@ -315,6 +317,18 @@ impl SimRig {
             let (ka, _) = self.feedforward_gain(c);
             ka * acceleration[c] + loaded[c]
         });
+        // The acceleration's extrapolation carries the last step's trend on. A test
+        // starts from rest with the command's acceleration stepping at t = 0; the PD
+        // force is continuous there and the trend holds, but a feed-forward of that
+        // acceleration steps with it, and carried across the step the trend would read
+        // it double for one step.
+        if self
+            .settled_with
+            .take()
+            .is_some_and(|held| held != feedforward)
+        {
+            self.last_mean_accel = None;
+        }
         self.advance(Drive::Servo {
             setpoint: &setpoint,
             setpoint_velocity: &velocity,
@@ -526,10 +540,7 @@ impl SimRig {
             })?;
         }
         self.time_s = 0.0;
-        // The acceleration's extrapolation carries the last step's trend on; the
-        // settling's is not the motion's, and carried across the start it would double
-        // a step in the commanded acceleration there.
-        self.last_mean_accel = None;
+        self.settled_with = Some(feedforward);
         Ok(())
     }
 
