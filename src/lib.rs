@@ -28,6 +28,7 @@ pub mod model;
 pub mod output;
 pub mod physics;
 pub mod pipeline;
+pub mod record;
 pub mod scenario;
 pub mod sensor;
 pub mod study;

@@ -75,6 +75,23 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Compare a hardware record (CSV, LabVIEW .lvm or NI .tdms) with the twin's
+    /// prediction of the scenario: aligned in time, per axis against the twin and
+    /// against eqs. 6.1/6.2; writes DIR/compare.json and aligned.csv.
+    Compare {
+        /// The record file.
+        record: PathBuf,
+        /// The scenario the record is a run of (with a [sensor] table).
+        #[arg(long)]
+        scenario: PathBuf,
+        /// A channel map (a TOML file with a [capture] table; default: the scenario's
+        /// [capture], or channels named by axis).
+        #[arg(long)]
+        map: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Choose the servos' acceleration feed-forward gains (with --pd also their PD
     /// gains) that make the plate follow the card best on a scenario, within the
     /// actuators' limits; prints them with the tracking error before and after.
@@ -208,6 +225,12 @@ fn run(cli: Cli) -> Result<bool> {
         Command::Expected { scenario, out } => {
             cli::pipeline::expected_cmd(&model, &scenario, &out).map(|_| true)
         }
+        Command::Compare {
+            record,
+            scenario,
+            map,
+            out,
+        } => cli::compare::compare_cmd(&model, &record, &scenario, map, &out).map(|_| true),
         Command::Tune { scenario, pd } => cli::tune::tune_cmd(&model, &scenario, pd).map(|_| true),
         Command::Sim { scenario } => cli::pipeline::sim_cmd(&model, &scenario),
         Command::Scenario {

@@ -49,6 +49,7 @@ use crate::flight::cueing::{self, ParamsToml};
 use crate::physics::{SimOptions, SimulationToml};
 use crate::pipeline::card::{Controller, ControllerToml};
 use crate::pipeline::profile::{Profile, ProfileError, ProfileToml};
+use crate::record::CaptureToml;
 use crate::sensor::imu::{ImuError, ImuSpec, SensorError, SensorToml};
 
 /// The schema version this build reads.
@@ -78,6 +79,9 @@ pub struct Scenario {
     /// How `twin rehearse` cues a flight onto the rig (`[cueing]`, the `classical`
     /// preset when absent).
     pub cueing: cueing::Params,
+    /// How a hardware record of this test maps onto the sensor (`[capture]`, for
+    /// `twin compare`).
+    pub capture: Option<CaptureToml>,
 }
 
 /// Why a scenario was refused. Each names the file; `Toml` carries toml's line and
@@ -156,6 +160,7 @@ struct ScenarioToml {
     simulation: SimulationToml,
     sensor: Option<SensorToml>,
     cueing: Option<ParamsToml>,
+    capture: Option<CaptureToml>,
 }
 
 impl Scenario {
@@ -228,6 +233,7 @@ impl Scenario {
         let cueing = cueing::Params::from_toml(&raw.cueing.unwrap_or_default())
             .map_err(invalid("cueing"))?;
         Ok(Self {
+            capture: raw.capture,
             cueing,
             output_dir,
             seed: raw.simulation.seed().unwrap_or(1),

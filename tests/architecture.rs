@@ -15,7 +15,7 @@ const LAYERS: [&[&str]; 9] = [
     &["pipeline"],
     &["physics"],
     &["sensor"],
-    &["flight"],
+    &["flight", "record"],
     &["scenario"],
     &["study"],
     &["output"],

@@ -3,6 +3,7 @@
 //! model, the pipeline's stages 1–3 with the refusal of an unsafe plan, and figures
 //! drawn into a run's folder.
 
+pub mod compare;
 pub mod kinematics;
 pub mod pipeline;
 pub mod regress;

@@ -14,6 +14,7 @@
 //! Beside the sensor test: [`rehearse`], a rocket flight rehearsed on the rig, and
 //! [`regress`], the thesis regressions figure by figure.
 
+pub mod compare;
 pub mod cost;
 pub mod regress;
 pub mod rehearse;

@@ -1,0 +1,222 @@
+//! NI TDMS files, read with the `tdms` crate: the channels of one group, double or
+//! single floats, timed by their waveform properties `wf_increment` (the sample
+//! interval, s) and `wf_start_offset` (the first sample's time, s). Data the crate
+//! cannot decode (DAQmx raw data, as DAQmx logging writes it, or integers) is refused
+//! with how to convert it.
+
+use std::path::Path;
+
+use tdms::TDMSFile;
+use tdms::data_type::{TDMSValue, TdmsDataType};
+use tdms::segment::Endianness;
+
+use super::{RecordError, Table};
+
+/// How to turn a file this reader refuses into one it reads.
+const CONVERT: &str = "save it as scaled double-precision waveforms (LabVIEW's TDMS File Viewer or \
+`TDMS Convert Format`, or npTDMS in Python), or export it to .lvm or .csv";
+
+/// A float property's value, as the file stores it.
+fn float_property(value: &TDMSValue) -> Option<f64> {
+    let bytes = value.value.as_ref()?;
+    let little = matches!(value.endianness, Endianness::Little);
+    match value.data_type {
+        TdmsDataType::DoubleFloat(_) => {
+            let b: [u8; 8] = bytes.get(..8)?.try_into().ok()?;
+            Some(if little {
+                f64::from_le_bytes(b)
+            } else {
+                f64::from_be_bytes(b)
+            })
+        }
+        TdmsDataType::SingleFloat(_) => {
+            let b: [u8; 4] = bytes.get(..4)?.try_into().ok()?;
+            Some(f64::from(if little {
+                f32::from_le_bytes(b)
+            } else {
+                f32::from_be_bytes(b)
+            }))
+        }
+        _ => None,
+    }
+}
+
+/// The name inside a TDMS path's last quotes: `/'AR10'/'Ax'` → `Ax`.
+fn last_name(path: &str) -> String {
+    let trimmed = path.trim_end_matches('\'');
+    trimmed
+        .rfind('\'')
+        .map_or(path, |i| &trimmed[i + 1..])
+        .replace("''", "'")
+}
+
+/// Reads the channels of the file's one group with channels.
+pub fn read(path: &Path, declared_rate_hz: Option<f64>) -> Result<Table, RecordError> {
+    read_group(path, declared_rate_hz, None)
+}
+
+/// Reads the channels of `group` (default: the file's one group with channels).
+pub fn read_group(
+    path: &Path,
+    declared_rate_hz: Option<f64>,
+    group: Option<&str>,
+) -> Result<Table, RecordError> {
+    let file = path.display().to_string();
+    let length = std::fs::metadata(path)
+        .map_err(|e| RecordError::new(&file, format!("cannot read: {e}")))?
+        .len();
+    let tdms = TDMSFile::from_path(path).map_err(|e| {
+        RecordError::new(
+            &file,
+            format!(
+                "not a TDMS file the reader can decode ({e}); a truncated segment or another format"
+            ),
+        )
+    })?;
+    if let Some(s) = tdms.segments.iter().find(|s| s.end_pos > length) {
+        return Err(RecordError::new(
+            &file,
+            format!(
+                "truncated: a segment from byte {} should end at byte {}, the file ends at {length}",
+                s.start_pos, s.end_pos
+            ),
+        ));
+    }
+    let groups: Vec<String> = tdms
+        .groups()
+        .into_iter()
+        .filter(|g| !tdms.channels(g).is_empty())
+        .collect();
+    let chosen = match group {
+        Some(name) => groups
+            .iter()
+            .find(|g| last_name(g) == name)
+            .ok_or_else(|| {
+                RecordError::new(
+                    &file,
+                    format!(
+                        "capture.group = \"{name}\": no such group with channels; the file has {}",
+                        groups
+                            .iter()
+                            .map(|g| format!("`{}`", last_name(g)))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?,
+        None => match groups.as_slice() {
+            [one] => one,
+            [] => return Err(RecordError::new(&file, "no group with channels")),
+            _ => {
+                return Err(RecordError::new(
+                    &file,
+                    format!(
+                        "{} groups with channels ({}); expected capture.group to say which",
+                        groups.len(),
+                        groups
+                            .iter()
+                            .map(|g| format!("`{}`", last_name(g)))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            }
+        },
+    };
+    let mut channels = Vec::new();
+    let mut timing: Option<(String, f64, f64)> = None;
+    for (channel_path, channel) in tdms.channels(chosen) {
+        let name = last_name(&channel_path);
+        let values: Vec<f64> = match channel.data_type {
+            TdmsDataType::DoubleFloat(_) => tdms
+                .channel_data_double_float(channel)
+                .map_err(|e| RecordError::new(&file, format!("channel `{name}`: {e}")))?
+                .collect(),
+            TdmsDataType::SingleFloat(_) => tdms
+                .channel_data_single_float(channel)
+                .map_err(|e| RecordError::new(&file, format!("channel `{name}`: {e}")))?
+                .map(f64::from)
+                .collect(),
+            TdmsDataType::DAQmxRawData => {
+                return Err(RecordError::new(
+                    &file,
+                    format!(
+                        "channel `{name}` holds DAQmx raw data, which the reader cannot scale; {CONVERT}"
+                    ),
+                ));
+            }
+            other => {
+                return Err(RecordError::new(
+                    &file,
+                    format!(
+                        "channel `{name}` holds {other:?} values; expected double or single floats; {CONVERT}"
+                    ),
+                ));
+            }
+        };
+        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+            return Err(RecordError::new(
+                &file,
+                format!(
+                    "channel `{name}`, sample {k}: {} is not a finite number",
+                    values[k]
+                ),
+            ));
+        }
+        let property = |key: &str| {
+            channel
+                .properties
+                .iter()
+                .find(|p| p.name == key)
+                .and_then(|p| float_property(&p.value))
+        };
+        let increment = property("wf_increment")
+            .or(declared_rate_hz.map(|r| 1.0 / r))
+            .ok_or_else(|| {
+                RecordError::new(
+                    &file,
+                    format!("channel `{name}` has no wf_increment; expected one, or capture.sample_rate_hz in the map"),
+                )
+            })?;
+        let start = property("wf_start_offset").unwrap_or(0.0);
+        match &timing {
+            None => timing = Some((name.clone(), increment, start)),
+            Some((first, dt, t0))
+                if (increment / dt - 1.0).abs() > 1e-9 || (start - t0).abs() > 0.5 * dt =>
+            {
+                return Err(RecordError::new(
+                    &file,
+                    format!(
+                        "channel `{name}` is sampled every {increment} s from {start} s, channel `{first}` every {dt} s from {t0} s; expected one timing for the record"
+                    ),
+                ));
+            }
+            Some(_) => {}
+        }
+        if let Some((first, v)) = channels.first()
+            && values.len() != Vec::len(v)
+        {
+            return Err(RecordError::new(
+                &file,
+                format!(
+                    "channel `{name}` has {} samples, channel `{first}` {}; expected channels of one length",
+                    values.len(),
+                    Vec::len(v)
+                ),
+            ));
+        }
+        channels.push((name, values));
+    }
+    let (_, interval_s, start_s) = timing.ok_or_else(|| RecordError::new(&file, "no channels"))?;
+    if !(interval_s > 0.0 && interval_s.is_finite()) {
+        return Err(RecordError::new(
+            &file,
+            format!("wf_increment = {interval_s}; expected a sample interval > 0 s"),
+        ));
+    }
+    Ok(Table {
+        start_s,
+        interval_s,
+        channels,
+    })
+}

@@ -1,0 +1,250 @@
+//! `twin compare RECORD --scenario S.toml`: a hardware record of a test against the
+//! twin's prediction of it (issue #13, steps 1 and 2).
+//!
+//! 1. **Units.** The record's six sensor channels ([`crate::record`]) in physical
+//!    units: volts through the sensor preset's zero and sensitivity,
+//!    x = (V − V₀)/k; °/s to rad/s; g to m/s².
+//! 2. **The prediction.** The twin runs the scenario with its sensor noiseless (the
+//!    record's noise is the record's): the reading at every twin DAQ sample of the
+//!    command's time, held at its first value before the command starts (the rig at
+//!    rest on its first point) and at its last after it ends.
+//! 3. **Align.** The DAQ is started by hand, so the record's time zero is not the
+//!    command's: the offset τ (the record's time of the command's start) minimises the
+//!    residual's variance, record(t) − prediction(t − τ) with each channel's mean
+//!    removed (a bias does not pull it) and weighed by its prediction's spread, summed
+//!    over the six channels, searched over every record sample where the two overlap
+//!    and refined below one sample by the parabola through the best three. The
+//!    prediction is resampled onto the record's times (linear between the twin's
+//!    samples), so the record keeps its own rate; the overlap is the record within the
+//!    command's span.
+//! 4. **Compare.** Per axis over the overlap: RMS and largest error, correlation,
+//!    amplitude ratio and phase at the command's frequency, against the prediction and
+//!    against eq. 6.2 / 6.1 as the thesis compared (the record less its own reading at
+//!    rest before the move, or the twin's static reading without one).
+
+use super::{Options, Row, StudyError, compare as compare_signals, run};
+use crate::model::RigModel;
+use crate::record::{SensorChannels, Units};
+use crate::scenario::Scenario;
+use crate::units::STANDARD_GRAVITY;
+
+/// How one axis of the record compares with a reference.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct AxisComparison {
+    /// RMS of record − reference (m/s² or rad/s).
+    pub rms_error: f64,
+    /// Largest |record − reference|.
+    pub max_error: f64,
+    /// Correlation coefficient.
+    pub correlation: f64,
+    /// Amplitude of the record over the reference's at the command's frequency.
+    pub amplitude_ratio: f64,
+    /// Phase of the record behind the reference's at that frequency (deg).
+    pub phase_lag_deg: f64,
+}
+
+/// The record aligned with the twin and compared.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    /// The record's sample rate (Hz).
+    pub record_rate_hz: f64,
+    /// The twin's DAQ rate (Hz).
+    pub twin_rate_hz: f64,
+    /// Record samples.
+    pub record_samples: usize,
+    /// The record's time of the command's start, in its own time base (s).
+    pub offset_s: f64,
+    /// The overlap in the command's time: first and last sample (s) and their number.
+    pub overlap_s: (f64, f64),
+    /// Samples in the overlap.
+    pub overlap_samples: usize,
+    /// Samples before the move from which the record's reading at rest is taken (0:
+    /// the twin's static reading is used).
+    pub rest_samples: usize,
+    /// Per axis, the record against the twin's prediction.
+    pub vs_twin: Vec<AxisComparison>,
+    /// Per axis, the record (less its reading at rest) against eq. 6.2 / 6.1.
+    pub vs_thesis: Vec<AxisComparison>,
+    /// Per overlap sample: command time (s), record, twin, thesis (m/s², rad/s).
+    pub rows: Vec<(f64, [f64; 6], [f64; 6], [f64; 6])>,
+}
+
+/// The record's channels in physical units, per axis in [`AXES`] order.
+pub fn physical(record: &SensorChannels, scenario: &Scenario) -> Result<Vec<Vec<f64>>, StudyError> {
+    let spec = scenario.sensor.as_ref().ok_or(StudyError::NoSensor)?;
+    Ok(record
+        .axes
+        .iter()
+        .enumerate()
+        .map(|(c, (_, units, values))| {
+            let triad = if c < 3 { &spec.accel } else { &spec.gyro };
+            let to_si = |v: f64| match (units, c < 3) {
+                (Units::Volts, _) => (v - triad.zero_v) / triad.sensitivity_v,
+                (Units::Physical, _) | (Units::PhysicalDegrees, true) => v,
+                (Units::PhysicalDegrees | Units::GDegrees, false) => v.to_radians(),
+                (Units::GDegrees, true) => v * STANDARD_GRAVITY,
+            };
+            values.iter().map(|&v| to_si(v)).collect()
+        })
+        .collect())
+}
+
+/// A twin channel at any command time: linear between its samples, held at its ends.
+struct Signal<'a> {
+    rows: &'a [Row],
+    first_s: f64,
+    interval_s: f64,
+}
+
+impl Signal<'_> {
+    fn at(&self, t: f64, pick: impl Fn(&Row) -> f64) -> f64 {
+        let n = self.rows.len();
+        let x = ((t - self.first_s) / self.interval_s).clamp(0.0, (n - 1) as f64);
+        let k = (x.floor() as usize).min(n.saturating_sub(2));
+        let u = x - k as f64;
+        let a = pick(&self.rows[k]);
+        let b = pick(&self.rows[(k + 1).min(n - 1)]);
+        a + u * (b - a)
+    }
+}
+
+/// The alignment's cost at offset `tau`: per channel the variance of the residual over
+/// the record, weighed by the prediction's.
+fn misfit(record: &[Vec<f64>], times: &[f64], twin: &Signal, weights: &[f64; 6], tau: f64) -> f64 {
+    (0..6)
+        .map(|c| {
+            let r: Vec<f64> = times
+                .iter()
+                .zip(&record[c])
+                .map(|(&t, &v)| v - twin.at(t - tau, |row| row.recorded[c]))
+                .collect();
+            let mean = r.iter().sum::<f64>() / r.len() as f64;
+            r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() * weights[c]
+        })
+        .sum()
+}
+
+/// Aligns and compares `record` with the twin's prediction of `scenario` (the
+/// command's frequency `omega_rad_s` for amplitude and phase).
+pub fn compare(
+    model: &RigModel,
+    scenario: &Scenario,
+    record: &SensorChannels,
+    omega_rad_s: f64,
+) -> Result<Comparison, StudyError> {
+    let values = physical(record, scenario)?;
+    let mut quiet = scenario.clone();
+    let spec = quiet.sensor.as_mut().ok_or(StudyError::NoSensor)?;
+    *spec = spec.without_noise();
+    let options = Options {
+        budget: false,
+        frames_per_s: 0.0,
+        convergence: false,
+    };
+    let study = run(model, &quiet, omega_rad_s, options)?;
+    let rows = &study.rows;
+    if rows.len() < 2 {
+        return Err(StudyError::Failed(
+            "the twin's prediction has fewer than 2 samples".into(),
+        ));
+    }
+    let twin = Signal {
+        rows,
+        first_s: rows[0].time_s,
+        interval_s: rows[1].time_s - rows[0].time_s,
+    };
+    let n = values[0].len();
+    let dt = record.interval_s;
+    let times: Vec<f64> = (0..n).map(|k| record.start_s + k as f64 * dt).collect();
+    let duration = scenario.profile.duration_s;
+    let spread = |c: usize| {
+        let v: Vec<f64> = rows.iter().map(|r| r.recorded[c]).collect();
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).max(1e-12)
+    };
+    let weights: [f64; 6] = std::array::from_fn(|c| 1.0 / spread(c));
+    // Every offset at which the command overlaps the record by at least half of itself,
+    // on the record's grid; then the parabola through the best and its neighbours.
+    let half = 0.5 * duration.min(times[n - 1] - times[0]);
+    let first = ((times[0] - duration + half - record.start_s) / dt).floor() as i64;
+    let last = ((times[n - 1] - half - record.start_s) / dt).ceil() as i64;
+    let tau_of = |k: i64| record.start_s + k as f64 * dt;
+    let cost = |tau: f64| misfit(&values, &times, &twin, &weights, tau);
+    let costs: Vec<(i64, f64)> = (first..=last).map(|k| (k, cost(tau_of(k)))).collect();
+    let (best, _) = costs
+        .iter()
+        .copied()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .ok_or_else(|| StudyError::Failed("the record does not overlap the command".into()))?;
+    let (c0, c1, c2) = (
+        cost(tau_of(best - 1)),
+        cost(tau_of(best)),
+        cost(tau_of(best + 1)),
+    );
+    let curvature = c0 - 2.0 * c1 + c2;
+    let shift = if curvature > 0.0 {
+        (0.5 * (c0 - c2) / curvature).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    };
+    let offset_s = tau_of(best) + shift * dt;
+
+    // The overlap, the reading at rest before the move, and the comparisons.
+    let command_time: Vec<f64> = times.iter().map(|t| t - offset_s).collect();
+    let inside: Vec<usize> = (0..n)
+        .filter(|&k| command_time[k] >= 0.0 && command_time[k] <= duration)
+        .collect();
+    if inside.len() < 3 {
+        return Err(StudyError::Failed(format!(
+            "the record overlaps the command in {} sample(s); expected the whole move recorded",
+            inside.len()
+        )));
+    }
+    let before: Vec<usize> = (0..n).filter(|&k| command_time[k] < -0.01).collect();
+    let rest: [f64; 6] = std::array::from_fn(|c| {
+        if before.len() >= 10 {
+            before.iter().map(|&k| values[c][k]).sum::<f64>() / before.len() as f64
+        } else {
+            study.static_reading[c]
+        }
+    });
+    let out_rows: Vec<(f64, [f64; 6], [f64; 6], [f64; 6])> = inside
+        .iter()
+        .map(|&k| {
+            let t = command_time[k];
+            (
+                t,
+                std::array::from_fn(|c| values[c][k]),
+                std::array::from_fn(|c| twin.at(t, |r| r.recorded[c])),
+                std::array::from_fn(|c| twin.at(t, |r| r.thesis[c])),
+            )
+        })
+        .collect();
+    let t: Vec<f64> = out_rows.iter().map(|r| r.0).collect();
+    let axis =
+        |c: usize, reference: &dyn Fn(&(f64, [f64; 6], [f64; 6], [f64; 6])) -> f64, less: f64| {
+            let got: Vec<f64> = out_rows.iter().map(|r| r.1[c] - less).collect();
+            let want: Vec<f64> = out_rows.iter().map(reference).collect();
+            let (rms_error, max_error, correlation, amplitude_ratio, phase_lag_deg) =
+                compare_signals(&t, &got, &want, omega_rad_s);
+            AxisComparison {
+                rms_error,
+                max_error,
+                correlation,
+                amplitude_ratio,
+                phase_lag_deg,
+            }
+        };
+    Ok(Comparison {
+        record_rate_hz: 1.0 / dt,
+        twin_rate_hz: 1.0 / twin.interval_s,
+        record_samples: n,
+        offset_s,
+        overlap_s: (t[0], t[t.len() - 1]),
+        overlap_samples: t.len(),
+        rest_samples: if before.len() >= 10 { before.len() } else { 0 },
+        vs_twin: (0..6).map(|c| axis(c, &|r| r.2[c], 0.0)).collect(),
+        vs_thesis: (0..6).map(|c| axis(c, &|r| r.3[c], rest[c])).collect(),
+        rows: out_rows,
+    })
+}

@@ -1,0 +1,149 @@
+//! A hardware record of a test read back into the twin (issue #13, steps 1 and 2): the
+//! AR10's six outputs as LabVIEW writes them (CSV, `.lvm`, NI's `.tdms`, here written by
+//! `tests/fixtures/records/make_records.py` with npTDMS and NI's LVM layout, not by this
+//! project), aligned with the twin's prediction and compared; bad records refused naming
+//! the file, the channel and the line.
+
+mod common;
+
+use std::path::Path;
+
+use twin::record::{self, CaptureToml, Format};
+use twin::scenario::Scenario;
+use twin::study::compare;
+
+fn fixture(name: &str) -> String {
+    common::repo_path(&format!("tests/fixtures/records/{name}"))
+}
+
+/// The record's times and values as each format holds them: LVM and CSV print 6
+/// decimals of a volt, single floats carry 7 digits.
+const SAME_VOLTS: f64 = 1e-6;
+
+#[test]
+fn every_format_reads_the_same_record() {
+    let capture = CaptureToml::default();
+    let csv = record::load(Path::new(&fixture("mixed6_500hz.csv")), &capture).unwrap();
+    assert_eq!(csv.format, Format::Csv);
+    assert_eq!(csv.axes[0].1, record::Units::Volts);
+    assert_eq!(csv.axes[0].2.len(), 1195);
+    assert!((csv.interval_s - 0.002).abs() < 1e-12);
+    for name in [
+        "mixed6_500hz.lvm",
+        "mixed6_500hz_nox_comma.lvm",
+        "mixed6_500hz.tdms",
+        "mixed6_500hz_f32.tdms",
+    ] {
+        let other = record::load(Path::new(&fixture(name)), &capture).unwrap();
+        assert!((other.interval_s - csv.interval_s).abs() < 1e-9, "{name}");
+        assert!((other.start_s - csv.start_s).abs() < 1e-9, "{name}");
+        for (a, b) in csv.axes.iter().zip(&other.axes) {
+            assert_eq!(a.2.len(), b.2.len(), "{name} {}", b.0);
+            let worst =
+                a.2.iter()
+                    .zip(&b.2)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max);
+            assert!(worst <= SAME_VOLTS * 3.0, "{name} {}: {worst}", b.0);
+        }
+    }
+}
+
+/// The DAQ's start found to a tenth of its 2 ms sample.
+const ALIGNED_S: f64 = 0.2e-3;
+/// The record follows the twin's prediction on every axis at least this closely.
+const FOLLOWS: f64 = 0.99;
+
+#[test]
+fn the_record_is_aligned_with_the_twin_and_compared() {
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture("truth.json")).unwrap()).unwrap();
+    // The record's time of the twin's first sample, less that sample's time: the
+    // record's time of the command's start.
+    let offset = truth["record_time_minus_twin_time_s"].as_f64().unwrap();
+    let model = common::sp100d();
+    let scenario = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
+    for name in ["mixed6_500hz.csv", "mixed6_500hz.tdms"] {
+        let channels = record::load(Path::new(&fixture(name)), &CaptureToml::default()).unwrap();
+        let c = compare::compare(&model, &scenario, &channels, 10.0).unwrap();
+        assert!(
+            (c.offset_s - offset).abs() <= ALIGNED_S,
+            "{name}: {} s",
+            c.offset_s
+        );
+        assert_eq!(
+            (c.record_rate_hz.round(), c.twin_rate_hz.round()),
+            (500.0, 1000.0)
+        );
+        assert!(c.overlap_samples >= 940, "{}", c.overlap_samples);
+        assert!(
+            c.rest_samples >= 140,
+            "the rest before the move: {}",
+            c.rest_samples
+        );
+        for (k, a) in c.vs_twin.iter().enumerate() {
+            assert!(a.correlation >= FOLLOWS, "{name} axis {k}: {a:?}");
+        }
+        // Against eq. 6.2 the accelerometer errs as in Fig. 6.2, far more than against the
+        // twin, which knows gravity and the lever arm.
+        for k in 0..2 {
+            assert!(
+                c.vs_thesis[k].rms_error > 5.0 * c.vs_twin[k].rms_error,
+                "{k}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_channel_map_names_signs_and_units() {
+    let dir = std::env::temp_dir().join(format!("twin-map-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let map = dir.join("map.toml");
+    std::fs::write(
+        &map,
+        "[capture]\nsample_rate_hz = 500.0\n[capture.channels]\nax = { channel = \"AR10 Ax (V)\", sign = -1 }\nay = \"AR10 Ay (V)\"\n",
+    )
+    .unwrap();
+    let capture = CaptureToml::load(&map).unwrap();
+    let plain = record::load(
+        Path::new(&fixture("mixed6_500hz.csv")),
+        &CaptureToml::default(),
+    )
+    .unwrap();
+    let mapped = record::load(Path::new(&fixture("mixed6_500hz.csv")), &capture).unwrap();
+    assert_eq!(mapped.axes[0].2[0], -plain.axes[0].2[0]);
+    // A rate the file contradicts is refused.
+    std::fs::write(&map, "[capture]\nsample_rate_hz = 1000.0\n").unwrap();
+    let capture = CaptureToml::load(&map).unwrap();
+    let err = record::load(Path::new(&fixture("mixed6_500hz.csv")), &capture).unwrap_err();
+    assert!(
+        err.to_string().contains("capture.sample_rate_hz = 1000"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_records_are_refused_naming_the_file_channel_and_line() {
+    for (name, says) in [
+        ("bad_nan.csv", "line 122, channel `AR10 Ay (V)`"),
+        ("bad_nonincreasing_time.csv", "line 52: time"),
+        ("bad_nonuniform_time.csv", "line 102: time"),
+        ("bad_missing_channel.csv", "no channel for the sensor's wz"),
+        ("truncated.tdms", "truncated"),
+    ] {
+        let out_dir = std::env::temp_dir().join(format!("twin-bad-{}-{name}", std::process::id()));
+        let err = common::one_line_error(&common::twin(&[
+            "compare",
+            &fixture(name),
+            "--scenario",
+            "scenarios/mixed6.toml",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]));
+        assert!(err.contains(name), "{err}");
+        assert!(err.contains(says), "{name}: {err}");
+        assert!(!out_dir.exists(), "{name}: nothing written");
+    }
+}
