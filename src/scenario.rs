@@ -29,9 +29,14 @@
 //! [controller]
 //! contour_interval_ms = 10.0        # the interval the card is commanded with (default 10)
 //! actual_interval_ms = 10.12        # the interval it runs at (default: as commanded)
-//! interpolation = "cubic"           # "cubic" (spline through the points) or "linear"
-//! [controller.servo]                # PD gains (defaults: pipeline::card::ServoGains)
+//! interpolation = "cubic"           # "cubic" (Catmull–Rom), "c2_cubic" or "linear"
+//! retime = false                    # plan the table for the actual interval
+//! [controller.servo]                # PD and feed-forward gains (pipeline::card::ServoGains)
 //! prismatic_kp_n_m = 47600.0
+//! model_feedforward = false         # the rig model's inverse dynamics as feed-forward
+//!
+//! [capture]                         # how a hardware record maps (record::CaptureToml)
+//! sample_rate_hz = 1000.0
 //!
 //! [simulation]
 //! dt_ms = 1.0                       # physics step (default 1)

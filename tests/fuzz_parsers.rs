@@ -1,5 +1,5 @@
-//! No panic on any input (issue #15): the scenario, URDF (with twin's extension) and
-//! flight parsers on arbitrary bytes and on mutations of the repository's own valid
+//! No panic on any input (issue #15): the scenario, URDF (with twin's extension),
+//! flight and hardware-record parsers on arbitrary bytes and on mutations of the repository's own valid
 //! files (bytes deleted, inserted, replaced; numbers swapped for extreme ones). Every
 //! input must give a value or an error, never a panic; what parses must also survive
 //! what runs next without running physics (the cost estimate, the flight's window check
@@ -161,6 +161,33 @@ proptest! {
             let text = apply(&text, &edits);
             if let Ok(f) = Flight::parse(&text, file, axis.parse().unwrap()) {
                 exercise_flight(&f);
+            }
+        }
+    }
+
+    #[test]
+    fn the_record_readers_never_panic_on_arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
+        let text = String::from_utf8_lossy(&bytes);
+        let _ = twin::record::parse_csv(&text, "fuzz.csv", Some(500.0));
+        let _ = twin::record::lvm::parse(&text, "fuzz.lvm");
+    }
+
+    #[test]
+    fn the_record_readers_never_panic_on_a_mutated_record(edits in proptest::collection::vec(edit(), 1..6)) {
+        for file in [
+            "tests/fixtures/records/mixed6_500hz.csv",
+            "tests/fixtures/records/mixed6_500hz.lvm",
+            "tests/fixtures/records/mixed6_500hz_nox_comma.lvm",
+        ] {
+            let text: String = read(file).lines().take(60).collect::<Vec<_>>().join("\n");
+            let text = apply(&text, &edits);
+            let table = if file.ends_with(".lvm") {
+                twin::record::lvm::parse(&text, file)
+            } else {
+                twin::record::parse_csv(&text, file, None)
+            };
+            if let Ok(t) = table {
+                prop_assert!(t.interval_s > 0.0 && t.channels.iter().all(|c| c.1.len() == t.len()));
             }
         }
     }

@@ -140,16 +140,30 @@ pub(crate) fn uniform_interval(
 }
 
 /// Reads `path` as its extension says; without a time in the file, samples are
-/// `declared_rate_hz` apart (which must agree with the file's where it has one).
-pub fn read(path: &Path, declared_rate_hz: Option<f64>) -> Result<(Format, Table), RecordError> {
+/// `declared_rate_hz` apart (which must agree with the file's where it has one). A TDMS
+/// file's channels come from `group` (default: its one group with channels).
+pub fn read(
+    path: &Path,
+    declared_rate_hz: Option<f64>,
+    group: Option<&str>,
+) -> Result<(Format, Table), RecordError> {
     let file = path.display().to_string();
+    if let Some(rate) = declared_rate_hz.filter(|r| !(r.is_finite() && *r > 0.0)) {
+        return Err(RecordError::new(
+            &file,
+            format!("capture.sample_rate_hz = {rate}; expected a rate > 0 Hz"),
+        ));
+    }
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
         .unwrap_or_default();
     let (format, table) = match ext.as_str() {
-        "tdms" => (Format::Tdms, tdms::read(path, declared_rate_hz)?),
+        "tdms" => (
+            Format::Tdms,
+            tdms::read_group(path, declared_rate_hz, group)?,
+        ),
         "lvm" | "csv" | "txt" => {
             let bytes = std::fs::read(path)
                 .map_err(|e| RecordError::new(&file, format!("cannot read: {e}")))?;
@@ -267,7 +281,8 @@ pub fn parse_csv(
         (Some(c), _) => {
             let scale = time_column(&names[c]).unwrap_or(1.0);
             let times: Vec<f64> = columns[c].iter().map(|t| t * scale).collect();
-            (times[0], uniform_interval(file, &times, &line)?)
+            let interval = uniform_interval(file, &times, &line)?;
+            (times[0], interval)
         }
         (None, Some(rate)) => (0.0, 1.0 / rate),
         (None, None) => {
@@ -468,17 +483,7 @@ pub fn load(path: &Path, capture: &CaptureToml) -> Result<SensorChannels, Record
             format!("capture.channels.{k}: expected one of {}", AXES.join(", ")),
         ));
     }
-    let (format, table) = if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("tdms"))
-    {
-        (
-            Format::Tdms,
-            tdms::read_group(path, capture.sample_rate_hz, capture.group.as_deref())?,
-        )
-    } else {
-        read(path, capture.sample_rate_hz)?
-    };
+    let (format, table) = read(path, capture.sample_rate_hz, capture.group.as_deref())?;
     let axes = AXES
         .iter()
         .map(|&axis| {

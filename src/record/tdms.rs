@@ -50,9 +50,117 @@ fn last_name(path: &str) -> String {
         .replace("''", "'")
 }
 
-/// Reads the channels of the file's one group with channels.
-pub fn read(path: &Path, declared_rate_hz: Option<f64>) -> Result<Table, RecordError> {
-    read_group(path, declared_rate_hz, None)
+/// The group `group` names, or the file's one group with channels.
+fn choose_group(tdms: &TDMSFile, group: Option<&str>, file: &str) -> Result<String, RecordError> {
+    let groups: Vec<String> = tdms
+        .groups()
+        .into_iter()
+        .filter(|g| !tdms.channels(g).is_empty())
+        .collect();
+    let listed = || {
+        groups
+            .iter()
+            .map(|g| format!("`{}`", last_name(g)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match (group, groups.as_slice()) {
+        (Some(name), _) => groups
+            .iter()
+            .find(|g| last_name(g) == name)
+            .cloned()
+            .ok_or_else(|| {
+                RecordError::new(
+                    file,
+                    format!(
+                        "capture.group = \"{name}\": no such group with channels; the file has {}",
+                        listed()
+                    ),
+                )
+            }),
+        (None, [one]) => Ok(one.clone()),
+        (None, []) => Err(RecordError::new(file, "no group with channels")),
+        (None, _) => Err(RecordError::new(
+            file,
+            format!(
+                "{} groups with channels ({}); expected capture.group to say which",
+                groups.len(),
+                listed()
+            ),
+        )),
+    }
+}
+
+/// One channel's values, double or single floats, each finite.
+fn values_of(
+    tdms: &TDMSFile,
+    channel: &tdms::segment::Channel,
+    name: &str,
+    file: &str,
+) -> Result<Vec<f64>, RecordError> {
+    let failed = |e: tdms::TdmsError| RecordError::new(file, format!("channel `{name}`: {e}"));
+    let values: Vec<f64> = match channel.data_type {
+        TdmsDataType::DoubleFloat(_) => tdms
+            .channel_data_double_float(channel)
+            .map_err(failed)?
+            .collect(),
+        TdmsDataType::SingleFloat(_) => tdms
+            .channel_data_single_float(channel)
+            .map_err(failed)?
+            .map(f64::from)
+            .collect(),
+        TdmsDataType::DAQmxRawData => {
+            return Err(RecordError::new(
+                file,
+                format!(
+                    "channel `{name}` holds DAQmx raw data, which the reader cannot scale; {CONVERT}"
+                ),
+            ));
+        }
+        other => {
+            return Err(RecordError::new(
+                file,
+                format!(
+                    "channel `{name}` holds {other:?} values; expected double or single floats; {CONVERT}"
+                ),
+            ));
+        }
+    };
+    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+        return Err(RecordError::new(
+            file,
+            format!(
+                "channel `{name}`, sample {k}: {} is not a finite number",
+                values[k]
+            ),
+        ));
+    }
+    Ok(values)
+}
+
+/// Opens `path`, refusing a file whose last segment runs past its end.
+fn open<'a>(path: &'a Path, file: &str) -> Result<TDMSFile<'a>, RecordError> {
+    let length = std::fs::metadata(path)
+        .map_err(|e| RecordError::new(file, format!("cannot read: {e}")))?
+        .len();
+    let tdms = TDMSFile::from_path(path).map_err(|e| {
+        RecordError::new(
+            file,
+            format!(
+                "not a TDMS file the reader can decode ({e}); a truncated segment or another format"
+            ),
+        )
+    })?;
+    if let Some(s) = tdms.segments.iter().find(|s| s.end_pos > length) {
+        return Err(RecordError::new(
+            file,
+            format!(
+                "truncated: a segment from byte {} should end at byte {}, the file ends at {length}",
+                s.start_pos, s.end_pos
+            ),
+        ));
+    }
+    Ok(tdms)
 }
 
 /// Reads the channels of `group` (default: the file's one group with channels).
@@ -62,107 +170,13 @@ pub fn read_group(
     group: Option<&str>,
 ) -> Result<Table, RecordError> {
     let file = path.display().to_string();
-    let length = std::fs::metadata(path)
-        .map_err(|e| RecordError::new(&file, format!("cannot read: {e}")))?
-        .len();
-    let tdms = TDMSFile::from_path(path).map_err(|e| {
-        RecordError::new(
-            &file,
-            format!(
-                "not a TDMS file the reader can decode ({e}); a truncated segment or another format"
-            ),
-        )
-    })?;
-    if let Some(s) = tdms.segments.iter().find(|s| s.end_pos > length) {
-        return Err(RecordError::new(
-            &file,
-            format!(
-                "truncated: a segment from byte {} should end at byte {}, the file ends at {length}",
-                s.start_pos, s.end_pos
-            ),
-        ));
-    }
-    let groups: Vec<String> = tdms
-        .groups()
-        .into_iter()
-        .filter(|g| !tdms.channels(g).is_empty())
-        .collect();
-    let chosen = match group {
-        Some(name) => groups
-            .iter()
-            .find(|g| last_name(g) == name)
-            .ok_or_else(|| {
-                RecordError::new(
-                    &file,
-                    format!(
-                        "capture.group = \"{name}\": no such group with channels; the file has {}",
-                        groups
-                            .iter()
-                            .map(|g| format!("`{}`", last_name(g)))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            })?,
-        None => match groups.as_slice() {
-            [one] => one,
-            [] => return Err(RecordError::new(&file, "no group with channels")),
-            _ => {
-                return Err(RecordError::new(
-                    &file,
-                    format!(
-                        "{} groups with channels ({}); expected capture.group to say which",
-                        groups.len(),
-                        groups
-                            .iter()
-                            .map(|g| format!("`{}`", last_name(g)))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                ));
-            }
-        },
-    };
-    let mut channels = Vec::new();
+    let tdms = open(path, &file)?;
+    let chosen = choose_group(&tdms, group, &file)?;
+    let mut channels: Vec<(String, Vec<f64>)> = Vec::new();
     let mut timing: Option<(String, f64, f64)> = None;
-    for (channel_path, channel) in tdms.channels(chosen) {
+    for (channel_path, channel) in tdms.channels(chosen.as_str()) {
         let name = last_name(&channel_path);
-        let values: Vec<f64> = match channel.data_type {
-            TdmsDataType::DoubleFloat(_) => tdms
-                .channel_data_double_float(channel)
-                .map_err(|e| RecordError::new(&file, format!("channel `{name}`: {e}")))?
-                .collect(),
-            TdmsDataType::SingleFloat(_) => tdms
-                .channel_data_single_float(channel)
-                .map_err(|e| RecordError::new(&file, format!("channel `{name}`: {e}")))?
-                .map(f64::from)
-                .collect(),
-            TdmsDataType::DAQmxRawData => {
-                return Err(RecordError::new(
-                    &file,
-                    format!(
-                        "channel `{name}` holds DAQmx raw data, which the reader cannot scale; {CONVERT}"
-                    ),
-                ));
-            }
-            other => {
-                return Err(RecordError::new(
-                    &file,
-                    format!(
-                        "channel `{name}` holds {other:?} values; expected double or single floats; {CONVERT}"
-                    ),
-                ));
-            }
-        };
-        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
-            return Err(RecordError::new(
-                &file,
-                format!(
-                    "channel `{name}`, sample {k}: {} is not a finite number",
-                    values[k]
-                ),
-            ));
-        }
+        let values = values_of(&tdms, channel, &name, &file)?;
         let property = |key: &str| {
             channel
                 .properties
@@ -179,29 +193,26 @@ pub fn read_group(
                 )
             })?;
         let start = property("wf_start_offset").unwrap_or(0.0);
-        match &timing {
-            None => timing = Some((name.clone(), increment, start)),
-            Some((first, dt, t0))
-                if (increment / dt - 1.0).abs() > 1e-9 || (start - t0).abs() > 0.5 * dt =>
-            {
-                return Err(RecordError::new(
-                    &file,
-                    format!(
-                        "channel `{name}` is sampled every {increment} s from {start} s, channel `{first}` every {dt} s from {t0} s; expected one timing for the record"
-                    ),
-                ));
-            }
-            Some(_) => {}
+        if let Some((first, dt, t0)) = &timing
+            && ((increment / dt - 1.0).abs() > 1e-9 || (start - t0).abs() > 0.5 * dt)
+        {
+            return Err(RecordError::new(
+                &file,
+                format!(
+                    "channel `{name}` is sampled every {increment} s from {start} s, channel `{first}` every {dt} s from {t0} s; expected one timing for the record"
+                ),
+            ));
         }
+        timing.get_or_insert((name.clone(), increment, start));
         if let Some((first, v)) = channels.first()
-            && values.len() != Vec::len(v)
+            && values.len() != v.len()
         {
             return Err(RecordError::new(
                 &file,
                 format!(
                     "channel `{name}` has {} samples, channel `{first}` {}; expected channels of one length",
                     values.len(),
-                    Vec::len(v)
+                    v.len()
                 ),
             ));
         }

@@ -43,6 +43,10 @@ pub struct AxisComparison {
     pub phase_lag_deg: f64,
 }
 
+/// One sample of the overlap: command time (s), then the record, the twin and eq. 6.x
+/// (m/s², rad/s).
+pub type AlignedSample = (f64, [f64; 6], [f64; 6], [f64; 6]);
+
 /// The record aligned with the twin and compared.
 #[derive(Clone, Debug)]
 pub struct Comparison {
@@ -66,7 +70,7 @@ pub struct Comparison {
     /// Per axis, the record (less its reading at rest) against eq. 6.2 / 6.1.
     pub vs_thesis: Vec<AxisComparison>,
     /// Per overlap sample: command time (s), record, twin, thesis (m/s², rad/s).
-    pub rows: Vec<(f64, [f64; 6], [f64; 6], [f64; 6])>,
+    pub rows: Vec<AlignedSample>,
 }
 
 /// The record's channels in physical units, per axis in [`AXES`] order.
@@ -154,6 +158,11 @@ pub fn compare(
         interval_s: rows[1].time_s - rows[0].time_s,
     };
     let n = values[0].len();
+    if n < 3 {
+        return Err(StudyError::Failed(format!(
+            "the record has {n} sample(s); expected the whole move recorded"
+        )));
+    }
     let dt = record.interval_s;
     let times: Vec<f64> = (0..n).map(|k| record.start_s + k as f64 * dt).collect();
     let duration = scenario.profile.duration_s;
@@ -163,31 +172,7 @@ pub fn compare(
         (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).max(1e-12)
     };
     let weights: [f64; 6] = std::array::from_fn(|c| 1.0 / spread(c));
-    // Every offset at which the command overlaps the record by at least half of itself,
-    // on the record's grid; then the parabola through the best and its neighbours.
-    let half = 0.5 * duration.min(times[n - 1] - times[0]);
-    let first = ((times[0] - duration + half - record.start_s) / dt).floor() as i64;
-    let last = ((times[n - 1] - half - record.start_s) / dt).ceil() as i64;
-    let tau_of = |k: i64| record.start_s + k as f64 * dt;
-    let cost = |tau: f64| misfit(&values, &times, &twin, &weights, tau);
-    let costs: Vec<(i64, f64)> = (first..=last).map(|k| (k, cost(tau_of(k)))).collect();
-    let (best, _) = costs
-        .iter()
-        .copied()
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .ok_or_else(|| StudyError::Failed("the record does not overlap the command".into()))?;
-    let (c0, c1, c2) = (
-        cost(tau_of(best - 1)),
-        cost(tau_of(best)),
-        cost(tau_of(best + 1)),
-    );
-    let curvature = c0 - 2.0 * c1 + c2;
-    let shift = if curvature > 0.0 {
-        (0.5 * (c0 - c2) / curvature).clamp(-0.5, 0.5)
-    } else {
-        0.0
-    };
-    let offset_s = tau_of(best) + shift * dt;
+    let offset_s = align(&values, &times, &twin, &weights, duration)?;
 
     // The overlap, the reading at rest before the move, and the comparisons.
     let command_time: Vec<f64> = times.iter().map(|t| t - offset_s).collect();
@@ -208,7 +193,7 @@ pub fn compare(
             study.static_reading[c]
         }
     });
-    let out_rows: Vec<(f64, [f64; 6], [f64; 6], [f64; 6])> = inside
+    let out_rows: Vec<AlignedSample> = inside
         .iter()
         .map(|&k| {
             let t = command_time[k];
@@ -221,20 +206,19 @@ pub fn compare(
         })
         .collect();
     let t: Vec<f64> = out_rows.iter().map(|r| r.0).collect();
-    let axis =
-        |c: usize, reference: &dyn Fn(&(f64, [f64; 6], [f64; 6], [f64; 6])) -> f64, less: f64| {
-            let got: Vec<f64> = out_rows.iter().map(|r| r.1[c] - less).collect();
-            let want: Vec<f64> = out_rows.iter().map(reference).collect();
-            let (rms_error, max_error, correlation, amplitude_ratio, phase_lag_deg) =
-                compare_signals(&t, &got, &want, omega_rad_s);
-            AxisComparison {
-                rms_error,
-                max_error,
-                correlation,
-                amplitude_ratio,
-                phase_lag_deg,
-            }
-        };
+    let axis = |c: usize, reference: &dyn Fn(&AlignedSample) -> f64, less: f64| {
+        let got: Vec<f64> = out_rows.iter().map(|r| r.1[c] - less).collect();
+        let want: Vec<f64> = out_rows.iter().map(reference).collect();
+        let (rms_error, max_error, correlation, amplitude_ratio, phase_lag_deg) =
+            compare_signals(&t, &got, &want, omega_rad_s);
+        AxisComparison {
+            rms_error,
+            max_error,
+            correlation,
+            amplitude_ratio,
+            phase_lag_deg,
+        }
+    };
     Ok(Comparison {
         record_rate_hz: 1.0 / dt,
         twin_rate_hz: 1.0 / twin.interval_s,
@@ -247,4 +231,39 @@ pub fn compare(
         vs_thesis: (0..6).map(|c| axis(c, &|r| r.3[c], rest[c])).collect(),
         rows: out_rows,
     })
+}
+
+/// The record's time of the command's start: [`misfit`] least over every offset at which
+/// the command of `duration` s overlaps the record by at least half of itself, on the
+/// record's grid, then the parabola through the best and its neighbours.
+fn align(
+    values: &[Vec<f64>],
+    times: &[f64],
+    twin: &Signal,
+    weights: &[f64; 6],
+    duration: f64,
+) -> Result<f64, StudyError> {
+    let (n, start) = (times.len(), times[0]);
+    let dt = times[1] - times[0];
+    let half = 0.5 * duration.min(times[n - 1] - start);
+    let first = ((start - duration + half - start) / dt).floor() as i64;
+    let last = ((times[n - 1] - half - start) / dt).ceil() as i64;
+    let tau_of = |k: i64| start + k as f64 * dt;
+    let cost = |tau: f64| misfit(values, times, twin, weights, tau);
+    let (best, _) = (first..=last)
+        .map(|k| (k, cost(tau_of(k))))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .ok_or_else(|| StudyError::Failed("the record does not overlap the command".into()))?;
+    let (c0, c1, c2) = (
+        cost(tau_of(best - 1)),
+        cost(tau_of(best)),
+        cost(tau_of(best + 1)),
+    );
+    let curvature = c0 - 2.0 * c1 + c2;
+    let shift = if curvature > 0.0 {
+        (0.5 * (c0 - c2) / curvature).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    };
+    Ok(tau_of(best) + shift * dt)
 }
