@@ -91,6 +91,9 @@ enum Command {
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
+        /// Also draw the record against the twin per axis (compare_<axis>.png).
+        #[arg(long)]
+        plots: bool,
     },
     /// Choose the servos' acceleration feed-forward gains (with --pd also their PD
     /// gains) that make the plate follow the card best on a scenario, within the
@@ -230,7 +233,8 @@ fn run(cli: Cli) -> Result<bool> {
             scenario,
             map,
             out,
-        } => cli::compare::compare_cmd(&model, &record, &scenario, map, &out).map(|_| true),
+            plots,
+        } => cli::compare::compare_cmd(&model, &record, &scenario, map, &out, plots).map(|_| true),
         Command::Tune { scenario, pd } => cli::tune::tune_cmd(&model, &scenario, pd).map(|_| true),
         Command::Sim { scenario } => cli::pipeline::sim_cmd(&model, &scenario),
         Command::Scenario {

@@ -147,3 +147,49 @@ fn bad_records_are_refused_naming_the_file_channel_and_line() {
         assert!(!out_dir.exists(), "{name}: nothing written");
     }
 }
+
+#[test]
+fn twin_compare_writes_its_numbers_the_aligned_record_and_figures() {
+    let out_dir = std::env::temp_dir().join(format!("twin-compare-{}", std::process::id()));
+    let out = common::twin(&[
+        "compare",
+        &fixture("mixed6_500hz_nox_comma.lvm"),
+        "--scenario",
+        "scenarios/mixed6.toml",
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--plots",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let numbers: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("compare.json")).unwrap())
+            .unwrap();
+    assert_eq!(numbers["record"]["format"], "Lvm");
+    assert_eq!(numbers["record"]["channels"]["wz"]["channel"], "Wz");
+    assert!(numbers["vs_twin"]["ax"]["correlation"].as_f64().unwrap() > FOLLOWS);
+    let aligned = std::fs::read_to_string(out_dir.join("aligned.csv")).unwrap();
+    assert!(
+        aligned.starts_with("time_s,record_ax_m_s2"),
+        "{}",
+        &aligned[..80]
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("report.json")).unwrap())
+            .unwrap();
+    let files: Vec<&str> = manifest["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|f| f.as_str())
+        .collect();
+    for axis in record::AXES {
+        let name = format!("compare_{axis}.png");
+        assert!(files.contains(&name.as_str()), "{files:?}");
+        assert!(out_dir.join(&name).exists());
+    }
+    std::fs::remove_dir_all(&out_dir).ok();
+}

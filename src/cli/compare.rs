@@ -17,6 +17,7 @@ pub fn compare_cmd(
     scenario_path: &Path,
     map: Option<PathBuf>,
     out: &Path,
+    plots: bool,
 ) -> Result<()> {
     let scenario = Scenario::load(scenario_path)?;
     let capture = match &map {
@@ -33,6 +34,10 @@ pub fn compare_cmd(
         )
     })?;
     run.write("aligned.csv", &aligned_csv(&c))?;
+    if plots {
+        let figures = twin::output::plots::compare_figures(&c, &scenario.name);
+        super::write_figures(&mut run, &figures, std::io::stdout())?;
+    }
     let per_axis = |v: &[AxisComparison]| {
         AXES.iter()
             .zip(v)

@@ -515,6 +515,51 @@ fn axis_figure(study: &Study, axis: usize, file: String, title: String) -> Figur
     }
 }
 
+/// The figures of `twin compare`: per sensor axis `compare_<axis>.png`, the hardware
+/// record beside the twin's prediction and eq. 6.x (the record's reading at rest
+/// removed from both as the thesis does) on the command's time, and the record less the
+/// twin on a panel below.
+pub fn compare_figures(c: &crate::study::compare::Comparison, scenario: &str) -> Vec<Figure> {
+    (0..6)
+        .map(|axis| {
+            let (scale, unit) = thesis_unit(axis);
+            let rest = c.rows.first().map_or(0.0, |r| r.2[axis]);
+            let line =
+                |name: &str,
+                 width: u32,
+                 f: &dyn Fn(&crate::study::compare::AlignedSample) -> f64| {
+                    Series::line(
+                        name,
+                        c.rows.iter().map(|r| (r.0, scale * f(r))).collect(),
+                        width,
+                    )
+                };
+            let formula = if axis < 3 { "eq. 6.2" } else { "eq. 6.1" };
+            Figure {
+                file: format!("compare_{}.png", AXES[axis]),
+                title: format!(
+                    "{} of the hardware record against the twin: {scenario}",
+                    AXES[axis]
+                ),
+                x_label: "time from the command's start (s)".into(),
+                y_label: format!("{} ({unit})", AXES[axis]),
+                series: vec![
+                    line("the twin's prediction", 4, &|r| r.2[axis] - rest),
+                    line("the hardware record", 1, &|r| r.1[axis] - rest),
+                    line(&format!("expected from the command ({formula})"), 2, &|r| {
+                        r.3[axis]
+                    }),
+                ],
+                below: Some(Panel {
+                    y_label: format!("record − twin ({unit})"),
+                    series: vec![line("record − twin", 1, &|r| r.1[axis] - r.2[axis])],
+                }),
+                ..Default::default()
+            }
+        })
+        .collect()
+}
+
 /// The figures of a study: Fig. 6.1(a–f) and (g–i) for the thesis's single-axis
 /// scenarios, Fig. 6.2(a–f) for the mixed test and any other scenario.
 pub fn study_figures(model: &RigModel, scenario: &Scenario, study: &Study) -> Vec<Figure> {
