@@ -51,9 +51,11 @@ use serde::Deserialize;
 
 use crate::config::Invalid;
 use crate::flight::cueing::{self, ParamsToml};
+use crate::model::RigModel;
 use crate::physics::{SimOptions, SimulationToml};
-use crate::pipeline::card::{Controller, ControllerToml};
-use crate::pipeline::profile::{Profile, ProfileError, ProfileToml};
+use crate::pipeline::card::{Card, Controller, ControllerToml};
+use crate::pipeline::profile::{Profile, ProfileError, ProfileToml, Trajectory};
+use crate::pipeline::setpoints::SetpointTable;
 use crate::record::CaptureToml;
 use crate::sensor::imu::{ImuError, ImuSpec, SensorError, SensorToml};
 
@@ -169,6 +171,19 @@ struct ScenarioToml {
 }
 
 impl Scenario {
+    /// The motion card of this scenario loaded with `table`, planned from `trajectory`
+    /// ([`Card::load`]: the scenario's controller, and its gravity for the model
+    /// feed-forward).
+    pub fn card(&self, model: &RigModel, trajectory: &Trajectory, table: &SetpointTable) -> Card {
+        Card::load(
+            model,
+            trajectory,
+            table,
+            &self.controller,
+            self.simulation.gravity_m_s2,
+        )
+    }
+
     /// Reads and validates a scenario file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
         let path = path.as_ref();

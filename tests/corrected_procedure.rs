@@ -8,7 +8,6 @@
 mod common;
 
 use twin::model::kinematics;
-use twin::pipeline::card::Card;
 use twin::pipeline::feedforward::model_efforts;
 use twin::pipeline::{profile, setpoints};
 use twin::scenario::Scenario;
@@ -143,13 +142,7 @@ fn the_model_feedforward_is_the_force_the_physics_needs() {
     let s = Scenario::load(std::path::Path::new(&path)).expect("the scenario loads");
     let trajectory = profile::integrate(&s.profile, &model.geometry.home).expect("integrates");
     let plan = setpoints::plan(&model, &trajectory, s.controller.planning_interval_s());
-    let card = Card::load(
-        &model,
-        &trajectory,
-        &plan.setpoints,
-        &s.controller,
-        s.simulation.gravity_m_s2,
-    );
+    let card = s.card(&model, &trajectory, &plan.setpoints);
     let mut rig = twin::physics::SimRig::new(&model, &trajectory.samples[0].pose, s.simulation)
         .expect("the rig builds");
     let run = twin::physics::simulate(&mut rig, &card, s.profile.duration_s);

@@ -9,7 +9,6 @@ use super::{plan_scenario, refuse_unsafe};
 use twin::model::RigModel;
 use twin::model::kinematics;
 use twin::physics::{self, SimRig};
-use twin::pipeline::card::Card;
 use twin::pipeline::profile;
 
 pub fn check_cmd(model: &RigModel, path: &Path) -> Result<bool> {
@@ -86,13 +85,7 @@ pub fn export_cmd(model: &RigModel, path: &Path, out: &Path) -> Result<()> {
     let (scenario, trajectory, plan) = plan_scenario(model, path)?;
     refuse_unsafe(path, &format!("export {}", out.display()), &plan)?;
     let c = &scenario.controller;
-    let card = Card::load(
-        model,
-        &trajectory,
-        &plan.setpoints,
-        c,
-        scenario.simulation.gravity_m_s2,
-    );
+    let card = scenario.card(model, &trajectory, &plan.setpoints);
     // Write beside the target and rename, so that a failure leaves no half-written table.
     let partial = twin::output::run_dir::Partial::new(out);
     let file = std::fs::File::create(partial.path())
@@ -128,13 +121,7 @@ pub fn sim_cmd(model: &RigModel, path: &Path) -> Result<bool> {
     let (scenario, trajectory, plan) = plan_scenario(model, path)?;
     refuse_unsafe(path, "simulate", &plan)?;
     let g = &model.geometry;
-    let card = Card::load(
-        model,
-        &trajectory,
-        &plan.setpoints,
-        &scenario.controller,
-        scenario.simulation.gravity_m_s2,
-    );
+    let card = scenario.card(model, &trajectory, &plan.setpoints);
     let start = trajectory.samples[0].pose;
     let mut rig = SimRig::new(model, &start, scenario.simulation)
         .with_context(|| path.display().to_string())?;

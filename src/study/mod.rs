@@ -1018,13 +1018,7 @@ fn numerical_rms(
     let r = CONVERGENCE_REFINEMENT;
     let mut fine = scenario.clone();
     fine.simulation.dt_s /= r as f64;
-    let card = Card::load(
-        model,
-        trajectory,
-        &plan.setpoints,
-        &scenario.controller,
-        scenario.simulation.gravity_m_s2,
-    );
+    let card = scenario.card(model, trajectory, &plan.setpoints);
     let motion = physics_motion(model, &fine, trajectory, &card, steps * r, 0.0)?;
     let (quiet, dt) = (spec.without_noise(), scenario.simulation.dt_s);
     let gravity = Vector3::new(0.0, 0.0, scenario.simulation.gravity_m_s2);

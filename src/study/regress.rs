@@ -448,7 +448,7 @@ pub fn single_axis(
     scenario: &crate::scenario::Scenario,
 ) -> Result<SingleAxisResult, String> {
     use crate::physics;
-    use crate::pipeline::{card::Card, profile, setpoints};
+    use crate::pipeline::{profile, setpoints};
     const OMEGA: f64 = 10.0;
     let trajectory =
         profile::integrate(&scenario.profile, &model.geometry.home).map_err(|e| e.to_string())?;
@@ -460,13 +460,7 @@ pub fn single_axis(
     if let Some(v) = plan.violations.first() {
         return Err(v.to_string());
     }
-    let card = Card::load(
-        model,
-        &trajectory,
-        &plan.setpoints,
-        &scenario.controller,
-        scenario.simulation.gravity_m_s2,
-    );
+    let card = scenario.card(model, &trajectory, &plan.setpoints);
     let mut rig = physics::SimRig::new(model, &trajectory.samples[0].pose, scenario.simulation)
         .map_err(|e| e.to_string())?;
     let run = physics::simulate(&mut rig, &card, card.duration_s());

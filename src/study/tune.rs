@@ -156,14 +156,7 @@ pub fn tune(
     plan: &Plan,
     pd: bool,
 ) -> Result<Tuning, String> {
-    let controller = &scenario.controller;
-    let card = Card::load(
-        model,
-        &trajectory,
-        &plan.setpoints,
-        controller,
-        scenario.simulation.gravity_m_s2,
-    );
+    let card = scenario.card(model, &trajectory, &plan.setpoints);
     let base = scenario.simulation.gains;
     let problem = Problem {
         model,
