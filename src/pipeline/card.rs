@@ -358,12 +358,6 @@ impl Card {
         )
     }
 
-    /// The set-point at `t_s` and its rate (see [`Card::setpoint_velocity_acceleration`]).
-    pub fn setpoint_and_velocity(&self, t_s: f64) -> ([f64; 6], [f64; 6]) {
-        let (q, v, _) = self.setpoint_velocity_acceleration(t_s);
-        (q, v)
-    }
-
     /// The set-point the card outputs at `t_s` (changes from home: m, m, m, rad, rad, rad).
     pub fn setpoint(&self, t_s: f64) -> [f64; 6] {
         if t_s >= self.duration_s() {
