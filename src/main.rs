@@ -94,6 +94,10 @@ enum Command {
         /// Also draw the record against the twin per axis (compare_<axis>.png).
         #[arg(long)]
         plots: bool,
+        /// Also write a rerun recording (.rrd): per axis the record beside the twin
+        /// before and after the fit, and the residual.
+        #[arg(long, value_name = "FILE.rrd")]
+        rrd: Option<PathBuf>,
     },
     /// Choose the servos' acceleration feed-forward gains (with --pd also their PD
     /// gains) that make the plate follow the card best on a scenario, within the
@@ -133,6 +137,10 @@ enum Command {
         /// engine's numerical error (fidelity.numerical_rms in report.json).
         #[arg(long)]
         convergence: bool,
+        /// Lay this TOML over the scenario (repeatable): its keys replace the
+        /// scenario's, such as the fitted.toml `twin compare` writes.
+        #[arg(long, value_name = "FILE.toml")]
+        overlay: Vec<PathBuf>,
     },
     /// Rehearse a rocket flight: cue it onto the rig (classical washout), play it on the
     /// physics twin with the virtual IMU, and say what the test can and cannot reproduce.
@@ -156,6 +164,20 @@ enum Command {
         /// Also write a rerun recording (.rrd), the flight's signal beside the rig's.
         #[arg(long, value_name = "FILE.rrd")]
         rrd: Option<PathBuf>,
+        /// Lay this TOML over the base scenario (repeatable), such as the fitted.toml
+        /// `twin compare` writes.
+        #[arg(long, value_name = "FILE.toml")]
+        overlay: Vec<PathBuf>,
+    },
+    /// Design the identification test of a scenario's rig: each channel at its own
+    /// frequency, within the rig's limits, long enough that its record determines every
+    /// parameter `twin compare` fits; writes DIR/identify.toml and says its bound.
+    DesignTest {
+        /// The scenario of the rig (with a [sensor] table).
+        scenario: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Sweep the rig's uncertainties: a full study per run with parameters drawn from
     /// the sweep file's distributions or grid, in parallel, to DIR/results.parquet,
@@ -234,7 +256,9 @@ fn run(cli: Cli) -> Result<bool> {
             map,
             out,
             plots,
-        } => cli::compare::compare_cmd(&model, &record, &scenario, map, &out, plots).map(|_| true),
+            rrd,
+        } => cli::compare::compare_cmd(&model, &record, &scenario, map, &out, plots, rrd)
+            .map(|_| true),
         Command::Tune { scenario, pd } => cli::tune::tune_cmd(&model, &scenario, pd).map(|_| true),
         Command::Sim { scenario } => cli::pipeline::sim_cmd(&model, &scenario),
         Command::Scenario {
@@ -244,7 +268,14 @@ fn run(cli: Cli) -> Result<bool> {
             rrd,
             spawn,
             convergence,
-        } => cli::scenario::scenario_cmd(&model, &scenario, out, plots, rrd, spawn, convergence),
+            overlay,
+        } => {
+            let file = cli::ScenarioFile {
+                path: &scenario,
+                overlays: &overlay,
+            };
+            cli::scenario::scenario_cmd(&model, file, out, plots, rrd, spawn, convergence)
+        }
         Command::Rehearse {
             flight,
             rocket_axis,
@@ -252,7 +283,17 @@ fn run(cli: Cli) -> Result<bool> {
             scenario,
             plots,
             rrd,
-        } => cli::rehearse::rehearse_cmd(&model, &flight, rocket_axis, &out, &scenario, plots, rrd),
+            overlay,
+        } => {
+            let base = cli::ScenarioFile {
+                path: &scenario,
+                overlays: &overlay,
+            };
+            cli::rehearse::rehearse_cmd(&model, &flight, rocket_axis, &out, base, plots, rrd)
+        }
+        Command::DesignTest { scenario, out } => {
+            cli::compare::design_test_cmd(&model, &scenario, &out).map(|_| true)
+        }
         Command::Sweep(args) => match (args.merge, args.sweep, args.out) {
             (Some(SweepCommand::Merge { shards, out, plots }), _, _) => {
                 cli::sweep::merge_cmd(&shards, &out, plots)

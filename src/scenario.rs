@@ -195,6 +195,54 @@ impl Scenario {
         Self::parse(&text, &p)
     }
 
+    /// Reads a scenario file with `overlays` laid over it in order: each a TOML file of
+    /// the scenario's own tables and keys (`fitted.toml`, which `twin compare` writes
+    /// from what a hardware record taught), whose values replace the scenario's and
+    /// whose tables merge into its tables. Errors name the scenario and the overlay.
+    pub fn load_with(path: impl AsRef<Path>, overlays: &[PathBuf]) -> Result<Self, ScenarioError> {
+        let path = path.as_ref();
+        if overlays.is_empty() {
+            return Self::load(path);
+        }
+        let read = |file: &Path| {
+            let p = file.display().to_string();
+            let text = std::fs::read_to_string(file).map_err(|error| ScenarioError::Io {
+                path: p.clone(),
+                error,
+            })?;
+            toml::from_str::<toml::Table>(&text).map_err(|e| ScenarioError::Toml {
+                path: p,
+                message: crate::config::toml_error(Some(&text), &e),
+            })
+        };
+        let mut merged = read(path)?;
+        let mut label = path.display().to_string();
+        for overlay in overlays {
+            let table = read(overlay)?;
+            if let Some(key) = ["schema", "name"]
+                .into_iter()
+                .find(|k| table.contains_key(*k))
+            {
+                return Err(ScenarioError::Invalid {
+                    path: overlay.display().to_string(),
+                    key: key.into(),
+                    value: table[key].to_string(),
+                    expected: "no schema or name in an overlay: it changes values of the scenario it is laid over".into(),
+                });
+            }
+            overlay_into(&mut merged, table);
+            label = format!("{label} with overlay {}", overlay.display());
+        }
+        let raw: ScenarioToml =
+            merged
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError::Toml {
+                    path: label.clone(),
+                    message: crate::config::toml_error(None, &e),
+                })?;
+        Self::from_raw(raw, &path.display().to_string(), &label)
+    }
+
     /// Parses scenario text; `path` names it in errors, and the files it refers to
     /// (a profile table, the sensor preset) are resolved beside it.
     pub fn parse(text: &str, path: &str) -> Result<Self, ScenarioError> {
@@ -202,6 +250,12 @@ impl Scenario {
             path: path.to_string(),
             message: crate::config::toml_error(Some(text), &e),
         })?;
+        Self::from_raw(raw, path, path)
+    }
+
+    /// The scenario `raw` describes: files resolved beside `path`, errors naming `label`.
+    fn from_raw(raw: ScenarioToml, file: &str, label: &str) -> Result<Self, ScenarioError> {
+        let path = label;
         let invalid =
             |table: &'static str| move |e: Invalid| ScenarioError::invalid(path, e.under(table));
         if raw.schema != SCHEMA {
@@ -214,7 +268,7 @@ impl Scenario {
                 ),
             ));
         }
-        let dir = Path::new(path).parent().unwrap_or(Path::new(""));
+        let dir = Path::new(file).parent().unwrap_or(Path::new(""));
         let profile = Profile::from_toml(&raw.profile, dir).map_err(|e| match e {
             ProfileError::Invalid(e) => invalid("profile")(e),
             ProfileError::Table(e) => ScenarioError::Table {
@@ -264,6 +318,19 @@ impl Scenario {
             controller,
             simulation,
         })
+    }
+}
+
+/// Lays `overlay` over `base`: a table merges into the table of the same key, any
+/// other value replaces.
+fn overlay_into(base: &mut toml::Table, overlay: toml::Table) {
+    for (key, value) in overlay {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => overlay_into(b, o),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
     }
 }
 

@@ -9,7 +9,10 @@ use twin::model::RigModel;
 use twin::output::run_dir::RunDir;
 use twin::record::{self, AXES, CaptureToml};
 use twin::scenario::Scenario;
+use twin::study;
 use twin::study::compare::{self, AxisComparison};
+use twin::study::design::{self, Design};
+use twin::study::identify::{self, Data, Identification, PARAMETERS, Problem};
 
 pub fn compare_cmd(
     model: &RigModel,
@@ -18,6 +21,7 @@ pub fn compare_cmd(
     map: Option<PathBuf>,
     out: &Path,
     plots: bool,
+    rrd: Option<PathBuf>,
 ) -> Result<()> {
     let scenario = Scenario::load(scenario_path)?;
     let capture = match &map {
@@ -26,24 +30,83 @@ pub fn compare_cmd(
     };
     let channels = record::load(record_path, &capture)?;
     let mut run = RunDir::begin(out)?;
-    let c = compare::compare(model, &scenario, &channels, 10.0).with_context(|| {
+    let context = || {
         format!(
             "{} against {}",
             record_path.display(),
             scenario_path.display()
         )
-    })?;
-    run.write("aligned.csv", &aligned_csv(&c))?;
+    };
+    let c = compare::compare(model, &scenario, &channels, 10.0).with_context(context)?;
+
+    // 3. Identify.
+    let data = Data {
+        times_s: c.rows.iter().map(|r| r.0 + c.offset_s).collect(),
+        values: std::array::from_fn(|k| c.rows.iter().map(|r| r.1[k]).collect()),
+    };
+    let stretch = (scenario.controller.actual_interval_s
+        / scenario.controller.planning_interval_s())
+    .max(1.0);
+    let problem = Problem::new(
+        model,
+        &scenario,
+        scenario.profile.duration_s * stretch * 1.02 + 0.1,
+    )
+    .with_context(context)?;
+    let ident = identify::identify(&problem, &data, c.offset_s).with_context(context)?;
+
+    // 5. Learn: the overlay, and the fitted scenario it makes.
+    run.write("fitted.toml", &ident.overlay(&problem, &channels.source))?;
+    let fitted_scenario = Scenario::load_with(scenario_path, &[run.path().join("fitted.toml")])?;
+    // 4. Explain: the fitted twin's budget beside what the record leaves.
+    let fitted_study = study::run(model, &fitted_scenario, 10.0, study::Options::default())
+        .context("the fitted twin's error budget")?;
+    let spec = scenario.sensor.as_ref().context("no [sensor]")?;
+    let noise = identify::predicted_noise(spec, c.record_rate_hz, scenario.simulation.dt_s);
+    let noise_rms: [f64; 6] = std::array::from_fn(|k| noise[k].sigma);
+    let budget = fitted_study
+        .budget
+        .as_ref()
+        .context("the fitted twin's budget")?;
+    let explanation = compare::explain(&c, budget, &ident.residual, &noise_rms, c.record_rate_hz);
+
+    // 6. Advise: the test that determines what this record does not.
+    let advice = if ident.unidentified.is_empty() && ident.degenerate.is_empty() {
+        None
+    } else {
+        let target = run.target().join(IDENTIFY_FILE);
+        let d = design::design(model, scenario_path, &target)
+            .context("designing the identification test")?;
+        run.write(IDENTIFY_FILE, &d.text)?;
+        Some(d)
+    };
+
+    run.write("aligned.csv", &aligned_csv(&c, &ident))?;
     if plots {
         let figures = twin::output::plots::compare_figures(&c, &scenario.name);
         super::write_figures(&mut run, &figures, std::io::stdout())?;
     }
-    let per_axis = |v: &[AxisComparison]| {
-        AXES.iter()
-            .zip(v)
-            .map(|(a, x)| (a.to_string(), serde_json::to_value(x).unwrap_or_default()))
-            .collect::<serde_json::Map<_, _>>()
-    };
+    let times: Vec<f64> = c.rows.iter().map(|r| r.0).collect();
+    if let Some(file) = &rrd {
+        let path = run.locate(file);
+        let twin_before: [Vec<f64>; 6] =
+            std::array::from_fn(|k| c.rows.iter().map(|r| r.2[k]).collect());
+        twin::output::recording::write_compare(
+            &path,
+            &scenario,
+            &times,
+            &[
+                ("record", [80, 160, 255], &data.values),
+                ("twin as assumed", [150, 150, 150], &twin_before),
+                ("twin fitted", [255, 190, 0], &ident.fitted),
+            ],
+            &ident.residual,
+            explanation
+                .iter()
+                .map(|e| format!("- {}\n", e.sentence))
+                .collect(),
+        )?;
+    }
     let report = json!({
         "twin_version": env!("CARGO_PKG_VERSION"),
         "record": {
@@ -63,6 +126,9 @@ pub fn compare_cmd(
         },
         "vs_twin": per_axis(&c.vs_twin),
         "vs_thesis": per_axis(&c.vs_thesis),
+        "identification": identification_json(&ident),
+        "explanation": AXES.iter().zip(&explanation).map(|(a, e)| (a.to_string(), serde_json::to_value(e).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
+        "advice": advice.as_ref().map(|d| design_json(d, IDENTIFY_FILE)),
     });
     run.write(
         "compare.json",
@@ -72,6 +138,132 @@ pub fn compare_cmd(
         "command": "compare",
         "twin_version": env!("CARGO_PKG_VERSION"),
     }))?;
+    print_summary(&channels, &scenario, &c, &ident, &explanation);
+    if let Some(d) = &advice {
+        println!(
+            "this record leaves {} direction(s) undetermined and {} pair(s) degenerate: {} in {} is the test that determines them ({})",
+            ident.unidentified.len(),
+            ident.degenerate.len(),
+            IDENTIFY_FILE,
+            written.display(),
+            if d.meets_tolerances {
+                "its bound meets every tolerance"
+            } else {
+                "its bound does not meet every tolerance; see compare.json advice"
+            }
+        );
+    }
+    println!("wrote {}", written.display());
+    Ok(())
+}
+
+/// `twin design-test SCENARIO --out DIR`: the identification test of the scenario's
+/// rig, written to DIR/identify.toml, its bound printed and in DIR/report.json.
+pub fn design_test_cmd(model: &RigModel, scenario_path: &Path, out: &Path) -> Result<()> {
+    let mut run = RunDir::begin(out)?;
+    let target = run.target().join(IDENTIFY_FILE);
+    let d = design::design(model, scenario_path, &target)
+        .with_context(|| scenario_path.display().to_string())?;
+    run.write(IDENTIFY_FILE, &d.text)?;
+    let written = run.finish(json!({
+        "command": "design-test",
+        "twin_version": env!("CARGO_PKG_VERSION"),
+        "scenario": scenario_path.display().to_string(),
+        "design": design_json(&d, IDENTIFY_FILE),
+    }))?;
+    println!(
+        "{}: {} s, each channel at its own frequency (rad/s: {}), amplitudes {:.0} % of {} mm/s² and {} °/s; its record would determine (1σ, from the bound):",
+        target.display(),
+        d.duration_s,
+        d.omega_rad_s.map(|w| format!("{w:.3}")).join(", "),
+        100.0 * d.amplitude_scale,
+        design::ACCEL_MM_S2,
+        design::RATE_DEG_S
+    );
+    println!("{:<28} {:>10} {:>10}", "parameter", "1σ", "tolerance");
+    for (p, s) in PARAMETERS.iter().zip(&d.sigma) {
+        let tolerance = p.tolerance_si * p.per_si;
+        println!(
+            "{:<28} {:>10.4} {:>10.4}{}",
+            p.key,
+            s,
+            tolerance,
+            if s * design::SIGMAS_WITHIN_TOLERANCE <= tolerance {
+                ""
+            } else {
+                "  beyond a third of the tolerance"
+            }
+        );
+    }
+    println!(
+        "{}",
+        if d.meets_tolerances {
+            "every parameter's 3σ is within its tolerance"
+        } else {
+            "not every parameter's 3σ is within its tolerance even at the longest duration tried"
+        }
+    );
+    println!("wrote {}", written.display());
+    Ok(())
+}
+
+/// The identification test `twin compare` writes where the record leaves unknowns.
+const IDENTIFY_FILE: &str = "identify.toml";
+
+fn per_axis(v: &[AxisComparison]) -> serde_json::Map<String, serde_json::Value> {
+    AXES.iter()
+        .zip(v)
+        .map(|(a, x)| (a.to_string(), serde_json::to_value(x).unwrap_or_default()))
+        .collect()
+}
+
+/// `compare.json`'s `identification`.
+fn identification_json(ident: &Identification) -> serde_json::Value {
+    let params: serde_json::Map<_, _> = ident
+        .estimates
+        .iter()
+        .map(|e| {
+            (
+                e.key.to_string(),
+                serde_json::to_value(e).unwrap_or_default(),
+            )
+        })
+        .collect();
+    json!({
+        "parameters": params,
+        "not_identifiable": ident.unidentified,
+        "degenerate_pairs": ident.degenerate,
+        "noise": AXES.iter().zip(&ident.noise).map(|(a, n)| (a.to_string(), json!(n))).collect::<serde_json::Map<_, _>>(),
+        "rms_before": AXES.iter().zip(ident.rms_before).map(|(a, v)| (a.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "rms_after": AXES.iter().zip(ident.rms_after).map(|(a, v)| (a.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "chi2_per_dof": ident.chi2_per_dof,
+        "evaluations": [ident.evaluations.0, ident.evaluations.1],
+        "physics_runs": ident.physics.0,
+        "physics_wall_s": ident.physics.1,
+        "wall_s": ident.wall_s,
+    })
+}
+
+/// A designed identification test in JSON: the file, its frequencies, its bound.
+pub fn design_json(d: &Design, file: &str) -> serde_json::Value {
+    json!({
+        "file": file,
+        "duration_s": d.duration_s,
+        "omega_rad_s": d.omega_rad_s,
+        "amplitude_scale": d.amplitude_scale,
+        "meets_tolerances": d.meets_tolerances,
+        "bound": PARAMETERS.iter().zip(&d.sigma).map(|(p, s)| (p.key.to_string(), json!({"sigma": s, "tolerance": p.tolerance_si * p.per_si, "unit": p.unit}))).collect::<serde_json::Map<_, _>>(),
+        "not_identifiable": d.unidentified,
+    })
+}
+
+fn print_summary(
+    channels: &record::SensorChannels,
+    scenario: &Scenario,
+    c: &compare::Comparison,
+    ident: &Identification,
+    explanation: &[compare::AxisExplanation],
+) {
     println!(
         "{} ({:?}, {} samples at {:.1} Hz) against the twin's {} ({} Hz): the command starts at {:.4} s of the record; {} samples overlap it",
         channels.source,
@@ -84,38 +276,86 @@ pub fn compare_cmd(
         c.overlap_samples
     );
     println!(
-        "{:<4} {:>12} {:>10} {:>10} {:>9}   {:>12} {:>10}",
-        "axis", "RMS vs twin", "corr", "amp ratio", "lag deg", "RMS vs 6.x", "corr"
+        "{:<4} {:>12} {:>10} {:>10} {:>9}   {:>12} {:>10}   {:>12}",
+        "axis", "RMS vs twin", "corr", "amp ratio", "lag deg", "RMS vs 6.x", "corr", "RMS fitted"
     );
     for (k, axis) in AXES.iter().enumerate() {
         let (t, h) = (&c.vs_twin[k], &c.vs_thesis[k]);
         println!(
-            "{axis:<4} {:>12.4e} {:>10.4} {:>10.4} {:>9.3}   {:>12.4e} {:>10.4}",
+            "{axis:<4} {:>12.4e} {:>10.4} {:>10.4} {:>9.3}   {:>12.4e} {:>10.4}   {:>12.4e}",
             t.rms_error,
             t.correlation,
             t.amplitude_ratio,
             t.phase_lag_deg,
             h.rms_error,
-            h.correlation
+            h.correlation,
+            ident.rms_after[k]
         );
     }
-    println!("wrote {}", written.display());
-    Ok(())
+    println!(
+        "identified ({} physics runs, {:.1} s of {:.1} s):",
+        ident.physics.0, ident.physics.1, ident.wall_s
+    );
+    println!(
+        "{:<28} {:>12} {:>12} {:>10} {:>10} {:>10}",
+        "parameter", "assumed", "fitted", "1σ", "1σ held", "tolerance"
+    );
+    for e in &ident.estimates {
+        println!(
+            "{:<28} {:>12.5} {:>12.5} {:>10.4} {:>10.4} {:>10.4}{}",
+            e.key,
+            e.assumed,
+            e.fitted,
+            e.sigma,
+            e.sigma_held,
+            e.tolerance,
+            if e.identifiable {
+                ""
+            } else {
+                "  not identifiable: kept as assumed"
+            }
+        );
+    }
+    for u in &ident.unidentified {
+        let along: Vec<String> = u
+            .along
+            .iter()
+            .map(|(k, w)| format!("{w:+.2} {k}"))
+            .collect();
+        println!(
+            "not identifiable (σ {:.0} tolerances): {}",
+            u.sigma_tolerances,
+            along.join(" ")
+        );
+    }
+    for d in &ident.degenerate {
+        println!(
+            "degenerate: {} and {} correlate {:+.4}",
+            d.pair.0, d.pair.1, d.correlation
+        );
+    }
+    for e in explanation {
+        println!("{}", e.sentence);
+    }
 }
 
-/// `aligned.csv`: per overlap sample the command time, the record, the twin and eq. 6.x.
-fn aligned_csv(c: &compare::Comparison) -> String {
+/// `aligned.csv`: per overlap sample the command time, the record, the twin as
+/// assumed, eq. 6.x and the fitted twin.
+fn aligned_csv(c: &compare::Comparison, ident: &Identification) -> String {
     let mut out = String::from("time_s");
-    for prefix in ["record", "twin", "thesis"] {
+    for prefix in ["record", "twin", "thesis", "fitted"] {
         for (k, axis) in AXES.iter().enumerate() {
             out += &format!(",{prefix}_{axis}_{}", if k < 3 { "m_s2" } else { "rad_s" });
         }
     }
     out.push('\n');
-    for (t, rec, twin, thesis) in &c.rows {
+    for (k, (t, rec, twin, thesis)) in c.rows.iter().enumerate() {
         out += &format!("{t:.6}");
         for v in rec.iter().chain(twin).chain(thesis) {
             out += &format!(",{v:.6e}");
+        }
+        for fitted in &ident.fitted {
+            out += &format!(",{:.6e}", fitted[k]);
         }
         out.push('\n');
     }

@@ -47,6 +47,23 @@ pub fn parse_six(flag: &str, names: &str, text: &str) -> Result<[f64; 6]> {
     Ok(out)
 }
 
+/// A scenario file and the overlays laid over it (`--overlay`, such as the
+/// `fitted.toml` `twin compare` writes).
+#[derive(Clone, Copy)]
+pub struct ScenarioFile<'a> {
+    /// The scenario.
+    pub path: &'a Path,
+    /// Its overlays, in order.
+    pub overlays: &'a [std::path::PathBuf],
+}
+
+impl ScenarioFile<'_> {
+    /// The scenario with its overlays.
+    pub fn load(&self) -> Result<Scenario> {
+        Ok(Scenario::load_with(self.path, self.overlays)?)
+    }
+}
+
 pub fn load_model(path: &Path) -> Result<RigModel> {
     Ok(RigModel::load(path)?)
 }

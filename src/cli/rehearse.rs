@@ -8,7 +8,6 @@ use super::write_figures;
 use twin::model::RigModel;
 use twin::output::report;
 use twin::output::run_dir::RunDir;
-use twin::scenario::Scenario;
 use twin::study;
 use twin::study::cost::short;
 
@@ -17,13 +16,14 @@ pub fn rehearse_cmd(
     flight_path: &Path,
     rocket_axis: twin::flight::RocketAxis,
     dir: &Path,
-    base_path: &Path,
+    base_file: super::ScenarioFile,
     plots: bool,
     rrd: Option<PathBuf>,
 ) -> Result<bool> {
     use twin::study::rehearse;
     let flight = twin::flight::Flight::load(flight_path, rocket_axis)?;
-    let base = Scenario::load(base_path)?;
+    let base_path = base_file.path;
+    let base = base_file.load()?;
     if let Some(spec) = &base.sensor {
         twin::study::check_mounting(model, spec)
             .with_context(|| base_path.display().to_string())?;

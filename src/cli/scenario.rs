@@ -9,20 +9,20 @@ use super::write_figures;
 use twin::model::RigModel;
 use twin::output::report;
 use twin::output::run_dir::RunDir;
-use twin::scenario::Scenario;
 use twin::study;
 use twin::study::cost::short;
 
 pub fn scenario_cmd(
     model: &RigModel,
-    path: &Path,
+    file: super::ScenarioFile,
     out: Option<PathBuf>,
     plots: bool,
     rrd: Option<PathBuf>,
     spawn: bool,
     convergence: bool,
 ) -> Result<bool> {
-    let scenario = Scenario::load(path)?;
+    let path = file.path;
+    let scenario = file.load()?;
     let dir = out.unwrap_or_else(|| scenario.output_dir.clone());
     let rrd = rrd.or_else(|| spawn.then(|| dir.join("recording.rrd")));
     let Some(spec) = &scenario.sensor else {

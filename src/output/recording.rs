@@ -739,3 +739,56 @@ const PALETTE: [[u8; 3]; 8] = [
     [227, 119, 194],
     [23, 190, 207],
 ];
+
+/// One series of a comparison recording: its name, colour and per axis its values.
+pub type CompareSeries<'a> = (&'a str, [u8; 3], &'a [Vec<f64>; 6]);
+
+/// Writes the recording of `twin compare` to `path`: per axis the record beside the
+/// twin before and after the fit (`/compare/<axis>/<series>`), the residual after it
+/// (`/residual/<axis>`), on the command's time `times_s`, and `report` as text.
+pub fn write_compare(
+    path: &Path,
+    scenario: &Scenario,
+    times_s: &[f64],
+    series: &[CompareSeries],
+    residual: &[Vec<f64>; 6],
+    report: String,
+) -> Result<(), RecordingError> {
+    let views = crate::study::AXES
+        .iter()
+        .map(|a| {
+            ContainerLike::from(
+                Vertical::new([
+                    series_view(format!("{a}: record and twin"), format!("/compare/{a}")),
+                    series_view(format!("{a}: residual"), format!("/residual/{a}")),
+                ])
+                .with_name(*a),
+            )
+        })
+        .collect();
+    let blueprint = framed(grid("record beside the twin", views));
+    save(path, scenario, blueprint, |rec| {
+        for (c, axis) in crate::study::AXES.iter().enumerate() {
+            for (name, color, values) in series {
+                send_series(
+                    rec,
+                    &format!("/compare/{axis}/{name}"),
+                    name,
+                    *color,
+                    times_s,
+                    values[c].iter().copied(),
+                )?;
+            }
+            send_series(
+                rec,
+                &format!("/residual/{axis}"),
+                "record − fitted twin",
+                [230, 80, 80],
+                times_s,
+                residual[c].iter().copied(),
+            )?;
+        }
+        rec.log_static("/report", &rerun::TextDocument::from_markdown(report))?;
+        Ok(())
+    })
+}

@@ -93,6 +93,10 @@ pub fn physical(record: &SensorChannels, scenario: &Scenario) -> Result<Vec<Vec<
         .collect())
 }
 
+fn spec_of(scenario: &Scenario) -> Result<&crate::sensor::imu::ImuSpec, StudyError> {
+    scenario.sensor.as_ref().ok_or(StudyError::NoSensor)
+}
+
 /// A twin channel at any command time: linear between its samples, held at its ends.
 struct Signal<'a> {
     rows: &'a [Row],
@@ -166,10 +170,17 @@ pub fn compare(
     let dt = record.interval_s;
     let times: Vec<f64> = (0..n).map(|k| record.start_s + k as f64 * dt).collect();
     let duration = scenario.profile.duration_s;
+    // A channel whose prediction hardly moves (a gyro in a pure translation) weighs
+    // as its noise: its residual is the noise at every offset.
+    let stated = super::identify::predicted_noise(
+        spec_of(scenario)?,
+        1.0 / record.interval_s,
+        quiet.simulation.dt_s,
+    );
     let spread = |c: usize| {
         let v: Vec<f64> = rows.iter().map(|r| r.recorded[c]).collect();
         let mean = v.iter().sum::<f64>() / v.len() as f64;
-        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).max(1e-12)
+        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64 + stated[c].sigma.powi(2)
     };
     let weights: [f64; 6] = std::array::from_fn(|c| 1.0 / spread(c));
     let offset_s = align(&values, &times, &twin, &weights, duration)?;
@@ -267,3 +278,118 @@ fn align(
     };
     Ok(tau_of(best) + shift * dt)
 }
+
+/// The largest peak of `x`'s amplitude spectrum above 0 Hz (`rustfft`, mean removed,
+/// Hann window): its frequency (Hz) for a signal sampled at `rate_hz`, and the
+/// amplitude of a sinusoid that would make it.
+pub fn spectral_peak(x: &[f64], rate_hz: f64) -> (f64, f64) {
+    use rustfft::num_complex::Complex;
+    let n = x.len();
+    if n < 4 {
+        return (0.0, 0.0);
+    }
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let window = |k: usize| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / n as f64).cos();
+    let mut buffer: Vec<Complex<f64>> = x
+        .iter()
+        .enumerate()
+        .map(|(k, v)| Complex::new((v - mean) * window(k), 0.0))
+        .collect();
+    rustfft::FftPlanner::new()
+        .plan_fft_forward(n)
+        .process(&mut buffer);
+    let (k, peak) = buffer[1..n / 2]
+        .iter()
+        .enumerate()
+        .map(|(k, c)| (k + 1, c.norm()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((0, 0.0));
+    // The Hann window's coherent gain is 1/2: a sinusoid of amplitude A peaks at A n/4.
+    (k as f64 * rate_hz / n as f64, 4.0 * peak / n as f64)
+}
+
+/// What the record says on one axis once the twin is fitted to it (issue #13, step 4).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct AxisExplanation {
+    /// The record against eq. 6.2 / 6.1, as the thesis compared (RMS).
+    pub vs_thesis_rms: f64,
+    /// The record against the twin before the fit (RMS).
+    pub vs_twin_before_rms: f64,
+    /// The record against the fitted twin (RMS): what the model does not explain.
+    pub residual_rms: f64,
+    /// The sensor's own noise as its preset states it (RMS).
+    pub sensor_noise_rms: f64,
+    /// The residual's largest spectral peak (Hz) and its amplitude.
+    pub residual_peak_hz: f64,
+    /// Amplitude of that peak (m/s² or rad/s).
+    pub residual_peak_amplitude: f64,
+    /// Per budget source ([`super::Source::key`]), its contribution with the fitted
+    /// parameters (RMS).
+    pub budget: Vec<(&'static str, f64)>,
+    /// In one sentence.
+    pub sentence: String,
+}
+
+/// Per axis, the record explained: its error against eq. 6.x, what the fitted twin's
+/// budget (`fitted`, a study of the fitted scenario with its budget) attributes it to,
+/// and what remains after the fit (`residual`, at `rate_hz`) against the sensor's
+/// stated noise `noise_rms`.
+pub fn explain(
+    comparison: &Comparison,
+    fitted: &super::Budget,
+    residual: &[Vec<f64>; 6],
+    noise_rms: &[f64; 6],
+    rate_hz: f64,
+) -> Vec<AxisExplanation> {
+    (0..6)
+        .map(|c| {
+            let amount = |v: f64| {
+                if c < 3 {
+                    format!("{v:.4} m/s²")
+                } else {
+                    format!("{v:.5} rad/s ({:.3} °/s)", v.to_degrees())
+                }
+            };
+            let residual_rms = super::rms(residual[c].iter().copied());
+            let (peak_hz, peak) = spectral_peak(&residual[c], rate_hz);
+            let mut ranked: Vec<(super::Source, f64)> = super::Source::ALL
+                .into_iter()
+                .zip(&fitted.contributions)
+                .map(|(s, v)| (s, v[c]))
+                .collect();
+            ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
+            let ratio = residual_rms / noise_rms[c].max(1e-300);
+            let rest = if ratio <= NOISE_LEVEL {
+                "no more than the sensor's own noise".to_string()
+            } else {
+                format!("{ratio:.1} times the sensor's own noise: the model lacks something")
+            };
+            let formula = if c < 3 { "eq. 6.2" } else { "eq. 6.1" };
+            let sentence = format!(
+                "{}: the record differs from {formula} by {} RMS, which the fitted twin puts down first to {} ({}) with {}, then {} with {}; the fitted twin follows the record to {} RMS, {rest}; what remains peaks at {peak_hz:.2} Hz with {}.",
+                super::AXES[c],
+                amount(comparison.vs_thesis[c].rms_error),
+                ranked[0].0.key(),
+                ranked[0].0.cause(),
+                amount(ranked[0].1),
+                ranked[1].0.key(),
+                amount(ranked[1].1),
+                amount(residual_rms),
+                amount(peak),
+            );
+            AxisExplanation {
+                vs_thesis_rms: comparison.vs_thesis[c].rms_error,
+                vs_twin_before_rms: comparison.vs_twin[c].rms_error,
+                residual_rms,
+                sensor_noise_rms: noise_rms[c],
+                residual_peak_hz: peak_hz,
+                residual_peak_amplitude: peak,
+                budget: ranked.iter().map(|(s, v)| (s.key(), *v)).collect(),
+                sentence,
+            }
+        })
+        .collect()
+}
+
+/// A residual within this many times the sensor's stated noise is the noise.
+pub const NOISE_LEVEL: f64 = 1.2;

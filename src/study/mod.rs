@@ -16,6 +16,8 @@
 
 pub mod compare;
 pub mod cost;
+pub mod design;
+pub mod identify;
 pub mod regress;
 pub mod rehearse;
 pub mod sweep;
@@ -920,9 +922,23 @@ pub fn run(
     })
 }
 
+/// The physics twin's plate, one motion per step of `scenario`'s physics, its servos
+/// following `card` after settling on the first point, for `duration_s` from the
+/// card's start: what the identification re-runs when a parameter moves the plate.
+pub(crate) fn simulated_plate(
+    model: &RigModel,
+    scenario: &Scenario,
+    trajectory: &Trajectory,
+    card: &Card,
+    duration_s: f64,
+) -> Result<Vec<PlateMotion>, StudyError> {
+    let steps = (duration_s / scenario.simulation.dt_s).ceil() as usize;
+    Ok(physics_motion(model, scenario, trajectory, card, steps, 0.0)?.plate)
+}
+
 /// Stages 2 and 3 of `trajectory` at the card's planning interval, refused if anything
 /// would break a limit or clash.
-fn safe_plan(
+pub(crate) fn safe_plan(
     model: &RigModel,
     scenario: &Scenario,
     trajectory: &Trajectory,
