@@ -49,8 +49,11 @@ fn every_format_reads_the_same_record() {
     }
 }
 
-/// The DAQ's start found to a tenth of its 2 ms sample.
-const ALIGNED_S: f64 = 0.2e-3;
+/// Before the fit the DAQ's start is found to within this: the rig's card plays its
+/// points at 10.09 ms, the twin's assumed card at 10.12, so the two drift 0.3 % apart
+/// over the record and the alignment settles between them (1.9 ms early). The fit
+/// finds it to 0.2 ms (`tests/identification.rs`).
+const ALIGNED_S: f64 = 2.5e-3;
 /// The record follows the twin's prediction on every axis at least this closely.
 const FOLLOWS: f64 = 0.99;
 

@@ -46,6 +46,7 @@ fn shipped_scenarios_load() {
             "fig6_1f_yaw",
             "mixed6",
             "mixed6_corrected",
+            "mixed6_identify",
             "rehearse"
         ]
     );

@@ -86,50 +86,18 @@ pub fn compare_cmd(
         let figures = twin::output::plots::compare_figures(&c, &scenario.name);
         super::write_figures(&mut run, &figures, std::io::stdout())?;
     }
-    let times: Vec<f64> = c.rows.iter().map(|r| r.0).collect();
     if let Some(file) = &rrd {
         let path = run.locate(file);
-        let twin_before: [Vec<f64>; 6] =
-            std::array::from_fn(|k| c.rows.iter().map(|r| r.2[k]).collect());
-        twin::output::recording::write_compare(
-            &path,
-            &scenario,
-            &times,
-            &[
-                ("record", [80, 160, 255], &data.values),
-                ("twin as assumed", [150, 150, 150], &twin_before),
-                ("twin fitted", [255, 190, 0], &ident.fitted),
-            ],
-            &ident.residual,
-            explanation
-                .iter()
-                .map(|e| format!("- {}\n", e.sentence))
-                .collect(),
-        )?;
+        write_recording(&path, &scenario, &c, &data, &ident, &explanation)?;
     }
-    let report = json!({
-        "twin_version": env!("CARGO_PKG_VERSION"),
-        "record": {
-            "file": channels.source,
-            "format": format!("{:?}", channels.format),
-            "channels": AXES.iter().zip(&channels.axes).map(|(a, (name, units, _))| (a.to_string(), json!({"channel": name, "units": format!("{units:?}")}))).collect::<serde_json::Map<_, _>>(),
-            "sample_rate_hz": c.record_rate_hz,
-            "samples": c.record_samples,
-        },
-        "scenario": scenario.name,
-        "twin_rate_hz": c.twin_rate_hz,
-        "alignment": {
-            "offset_s": c.offset_s,
-            "overlap_command_s": [c.overlap_s.0, c.overlap_s.1],
-            "overlap_samples": c.overlap_samples,
-            "rest_samples": c.rest_samples,
-        },
-        "vs_twin": per_axis(&c.vs_twin),
-        "vs_thesis": per_axis(&c.vs_thesis),
-        "identification": identification_json(&ident),
-        "explanation": AXES.iter().zip(&explanation).map(|(a, e)| (a.to_string(), serde_json::to_value(e).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
-        "advice": advice.as_ref().map(|d| design_json(d, IDENTIFY_FILE)),
-    });
+    let report = compare_json(
+        &channels,
+        &scenario,
+        &c,
+        &ident,
+        &explanation,
+        advice.as_ref(),
+    );
     run.write(
         "compare.json",
         &serde_json::to_string_pretty(&report).unwrap_or_default(),
@@ -205,6 +173,72 @@ pub fn design_test_cmd(model: &RigModel, scenario_path: &Path, out: &Path) -> Re
     );
     println!("wrote {}", written.display());
     Ok(())
+}
+
+/// The rerun recording: per axis the record beside the twin as assumed and as fitted,
+/// the residual, and the sentences.
+fn write_recording(
+    path: &Path,
+    scenario: &Scenario,
+    c: &compare::Comparison,
+    data: &Data,
+    ident: &Identification,
+    explanation: &[compare::AxisExplanation],
+) -> Result<()> {
+    let times: Vec<f64> = c.rows.iter().map(|r| r.0).collect();
+    let twin_before: [Vec<f64>; 6] =
+        std::array::from_fn(|k| c.rows.iter().map(|r| r.2[k]).collect());
+    twin::output::recording::write_compare(
+        path,
+        scenario,
+        &times,
+        &[
+            ("record", [80, 160, 255], &data.values),
+            ("twin as assumed", [150, 150, 150], &twin_before),
+            ("twin fitted", [255, 190, 0], &ident.fitted),
+        ],
+        &ident.residual,
+        explanation
+            .iter()
+            .map(|e| format!("- {}\n", e.sentence))
+            .collect(),
+    )?;
+    Ok(())
+}
+
+/// `compare.json`: every number of the comparison, the identification, the
+/// explanation and the advice.
+fn compare_json(
+    channels: &record::SensorChannels,
+    scenario: &Scenario,
+    c: &compare::Comparison,
+    ident: &Identification,
+    explanation: &[compare::AxisExplanation],
+    advice: Option<&Design>,
+) -> serde_json::Value {
+    json!({
+        "twin_version": env!("CARGO_PKG_VERSION"),
+        "record": {
+            "file": channels.source,
+            "format": format!("{:?}", channels.format),
+            "channels": AXES.iter().zip(&channels.axes).map(|(a, (name, units, _))| (a.to_string(), json!({"channel": name, "units": format!("{units:?}")}))).collect::<serde_json::Map<_, _>>(),
+            "sample_rate_hz": c.record_rate_hz,
+            "samples": c.record_samples,
+        },
+        "scenario": scenario.name,
+        "twin_rate_hz": c.twin_rate_hz,
+        "alignment": {
+            "offset_s": c.offset_s,
+            "overlap_command_s": [c.overlap_s.0, c.overlap_s.1],
+            "overlap_samples": c.overlap_samples,
+            "rest_samples": c.rest_samples,
+        },
+        "vs_twin": per_axis(&c.vs_twin),
+        "vs_thesis": per_axis(&c.vs_thesis),
+        "identification": identification_json(ident),
+        "explanation": AXES.iter().zip(explanation).map(|(a, e)| (a.to_string(), serde_json::to_value(e).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
+        "advice": advice.map(|d| design_json(d, IDENTIFY_FILE)),
+    })
 }
 
 /// The identification test `twin compare` writes where the record leaves unknowns.

@@ -174,6 +174,11 @@ pub struct Data {
     pub values: [Vec<f64>; 6],
 }
 
+/// The parameters a physics run depends on: the card's interval and the gain scale.
+type PhysicsKey = (f64, f64);
+/// A physics run's plate, one motion per step, shared between the fit's threads.
+type Motion = Arc<Vec<PlateMotion>>;
+
 /// The twin as a function of the parameters.
 pub struct Problem<'a> {
     model: &'a RigModel,
@@ -185,7 +190,7 @@ pub struct Problem<'a> {
     /// How long each physics run lasts from the card's start (s).
     simulate_s: f64,
     /// Physics runs made, by (interval, gain scale).
-    cache: Mutex<Vec<((f64, f64), Arc<Vec<PlateMotion>>)>>,
+    cache: Mutex<Vec<(PhysicsKey, Motion)>>,
     /// Physics runs and their wall time (s).
     physics: Mutex<(usize, f64)>,
 }
@@ -266,7 +271,7 @@ impl<'a> Problem<'a> {
     }
 
     /// The plate's motion at the interval and gain of `theta`, run once per value.
-    fn motion(&self, theta: &[f64; COUNT]) -> Result<Arc<Vec<PlateMotion>>, StudyError> {
+    fn motion(&self, theta: &[f64; COUNT]) -> Result<Motion, StudyError> {
         let key = (theta[INTERVAL], theta[SERVO_GAIN]);
         if let Some((_, m)) = self
             .cache

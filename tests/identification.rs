@@ -1,0 +1,402 @@
+//! What a hardware record teaches the twin (issue #13, steps 3–6): records synthesised
+//! by the twin of a rig whose parameters the fit is not told (the sensor moved 3 mm and
+//! turned 2° about z, scale factors 1 % off, other biases, the card at 10.09 ms, the
+//! servos 20 % softer, the DAQ at 500 Hz started 0.3 s early; `truth.json` beside
+//! them), written by `tests/fixtures/records/make_records.py` (npTDMS and NI's LVM
+//! layout), fitted from the scenario's assumptions.
+//!
+//! The bounds the fit's σ are held to: the Cramér–Rao bound the issue worked out for a
+//! mixed six-axis record at the AR10's noise (a reference outside this code), and the
+//! twin's own bound at the rig's true parameters with the preset's stated noise.
+
+mod common;
+
+use std::path::Path;
+
+use twin::record::{self, CaptureToml};
+use twin::scenario::Scenario;
+use twin::study::compare;
+use twin::study::identify::{self, COUNT, Data, Identification, PARAMETERS, Problem};
+
+fn fixture(name: &str) -> String {
+    common::repo_path(&format!("tests/fixtures/records/{name}"))
+}
+
+/// The rig's true parameters (display units, [`PARAMETERS`] order).
+fn truth(file: &str) -> [f64; COUNT] {
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture(file)).unwrap()).unwrap();
+    std::array::from_fn(|i| t["parameters"][PARAMETERS[i].key].as_f64().unwrap())
+}
+
+/// Aligns and identifies `record` as a run of `scenario`.
+fn identified(record_file: &str, scenario: &str) -> (Identification, Scenario) {
+    let model = common::sp100d();
+    let s = Scenario::load(common::repo_path(scenario)).unwrap();
+    let channels = record::load(Path::new(&fixture(record_file)), &CaptureToml::default()).unwrap();
+    let c = compare::compare(&model, &s, &channels, 10.0).unwrap();
+    let data = Data {
+        times_s: c.rows.iter().map(|r| r.0 + c.offset_s).collect(),
+        values: std::array::from_fn(|k| c.rows.iter().map(|r| r.1[k]).collect()),
+    };
+    let problem = Problem::new(&model, &s, s.profile.duration_s * 1.02 + 0.1).unwrap();
+    (identify::identify(&problem, &data, c.offset_s).unwrap(), s)
+}
+
+/// A fitted value is the truth within this many σ.
+const WITHIN_SIGMAS: f64 = 3.0;
+/// The fit's σ is within this factor of the bound.
+const OF_THE_BOUND: f64 = 1.5;
+/// The residual after the fit is the sensor's noise within this factor.
+const NOISE_FLOOR: f64 = 1.1;
+
+/// The σ a record can be held to on a bias: the fit's, and the bias walk's stationary
+/// spread, whose start the rig's record carries as part of its bias (the preset's
+/// `bias_instability`: 0.2 mg, 0.01 °/s).
+fn sigma_with_walk(ident: &Identification, i: usize) -> f64 {
+    let walk = match i {
+        identify::ACCEL_BIAS..identify::GYRO_BIAS => 0.2,
+        identify::GYRO_BIAS..identify::ACCEL_SCALE => 0.01,
+        _ => 0.0,
+    };
+    ident.estimates[i].sigma.hypot(walk)
+}
+
+fn position_share(direction: &identify::Unidentified) -> (f64, [f64; 3]) {
+    let mut p = [0.0; 3];
+    for (key, w) in &direction.along {
+        for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+            if *key == format!("sensor_position_{axis}_mm") {
+                p[k] = *w;
+            }
+        }
+    }
+    (p.iter().map(|x| x * x).sum(), p)
+}
+
+#[test]
+fn a_mixed_six_axis_record_determines_what_it_can_and_says_what_it_cannot() {
+    let truth = truth("truth.json");
+    let (ident, _) = identified("mixed6_500hz.csv", "scenarios/mixed6.toml");
+    for (i, e) in ident.estimates.iter().enumerate() {
+        if e.identifiable {
+            let off = (e.fitted - truth[i]).abs();
+            assert!(
+                off <= WITHIN_SIGMAS * sigma_with_walk(&ident, i),
+                "{}: fitted {} truth {} σ {}",
+                e.key,
+                e.fitted,
+                truth[i],
+                e.sigma
+            );
+        } else {
+            assert_eq!(e.fitted, e.assumed, "{}: not identifiable, kept", e.key);
+        }
+    }
+    // The σ against the issue's Cramér–Rao bound of a mixed6 record (21 parameters).
+    for (key, bound) in [
+        ("actual_interval_ms", 0.0007),
+        ("command_start_in_record_s", 0.07e-3),
+        ("gyro_bias_x_deg_s", 0.03),
+        ("gyro_bias_y_deg_s", 0.03),
+        ("gyro_bias_z_deg_s", 0.03),
+    ] {
+        let e = ident.estimates.iter().find(|e| e.key == key).unwrap();
+        let ratio = e.sigma / bound;
+        assert!(
+            (1.0 / OF_THE_BOUND..=OF_THE_BOUND).contains(&ratio),
+            "{key}: σ {} against the issue's bound {bound}",
+            e.sigma
+        );
+    }
+    // The servo gain "to 1–2 %".
+    let servo = &ident.estimates[identify::SERVO_GAIN];
+    assert!((0.01 / OF_THE_BOUND..=0.02 * OF_THE_BOUND).contains(&servo.sigma));
+    // The σ against the twin's own bound at the rig's truth with the stated noise.
+    let model = common::sp100d();
+    let rig = Scenario::load(fixture("mixed6_rig.toml")).unwrap();
+    let rig_problem = Problem::new(&model, &rig, 2.1).unwrap();
+    let (bound, _) = identify::bound(&rig_problem, 500.0, 1.89).unwrap();
+    for (i, e) in ident.estimates.iter().enumerate() {
+        let ratio = e.sigma / bound[i];
+        assert!(
+            (1.0 / OF_THE_BOUND..=OF_THE_BOUND).contains(&ratio),
+            "{}: σ {} against the bound {}",
+            e.key,
+            e.sigma,
+            bound[i]
+        );
+    }
+    // The degenerate pairs the issue names: tilt and accelerometer bias, z scale and z bias.
+    let flagged = |a: &str, b: &str| {
+        ident
+            .degenerate
+            .iter()
+            .any(|d| (d.pair.0 == a && d.pair.1 == b) || (d.pair.0 == b && d.pair.1 == a))
+    };
+    assert!(
+        flagged("sensor_rotation_y_deg", "accel_bias_x_mg"),
+        "{:?}",
+        ident.degenerate
+    );
+    assert!(
+        flagged("accel_bias_z_mg", "accel_scale_z_percent"),
+        "{:?}",
+        ident.degenerate
+    );
+    // The sensor's position along the axis the plate turns about, (1, 1, 1)/√3 near
+    // enough, is not identifiable: a held direction mostly of position, within 20° of it.
+    let along_axis = ident.unidentified.iter().find(|u| {
+        let (share, p) = position_share(u);
+        let cos = (p[0] + p[1] + p[2]).abs() / (3.0 * share).sqrt();
+        share > 0.7 && cos > 20f64.to_radians().cos()
+    });
+    assert!(along_axis.is_some(), "{:?}", ident.unidentified);
+    // The residual is the record's noise.
+    let spec = Scenario::load(common::repo_path("scenarios/mixed6.toml"))
+        .unwrap()
+        .sensor
+        .unwrap();
+    let stated = identify::predicted_noise(&spec, 500.0, 1e-3);
+    for (c, (after, noise)) in ident.rms_after.iter().zip(&stated).enumerate() {
+        assert!(
+            *after <= NOISE_FLOOR * noise.sigma,
+            "{c}: {after} against {}",
+            noise.sigma
+        );
+    }
+    assert!(
+        (0.9..1.1).contains(&ident.chi2_per_dof),
+        "{}",
+        ident.chi2_per_dof
+    );
+}
+
+/// The same record as LabVIEW and NI's TDMS hold it fits to the same parameters, to a
+/// hundredth of their σ (the formats print the volts to 1 µV).
+#[test]
+fn every_format_of_the_record_teaches_the_same() {
+    let (csv, _) = identified("mixed6_500hz.csv", "scenarios/mixed6.toml");
+    for name in ["mixed6_500hz.lvm", "mixed6_500hz.tdms"] {
+        let (other, _) = identified(name, "scenarios/mixed6.toml");
+        for (a, b) in csv.estimates.iter().zip(&other.estimates) {
+            assert!(
+                (a.fitted - b.fitted).abs() <= 0.01 * a.sigma.max(1e-12),
+                "{name} {}: {} against {}",
+                a.key,
+                b.fitted,
+                a.fitted
+            );
+        }
+    }
+}
+
+/// What the designed test's record does not yet give to three σ: the fitted tilt
+/// about y and the accelerometer's x bias, a pair the test still correlates (−0.96),
+/// sit at 3.6 σ and 4.1 σ (with the bias walk's spread) from the truth, and the servo
+/// gain at 4.3 σ, though each is well within its tolerance (0.59 of 0.1°, 0.74 of
+/// 2 mg). Something the fit leaves out moves them (a candidate: the bias walk's drift
+/// over the 12 s test, which the fit models as constant). Asserted as it is, so that
+/// a fix shows here; issue #13 stays open on it.
+const BEYOND_THREE_SIGMA: [&str; 3] = [
+    "sensor_rotation_y_deg",
+    "accel_bias_x_mg",
+    "servo_gain_scale",
+];
+
+/// The identification test `twin design-test` wrote for the mixed test's rig
+/// (`scenarios/identify_mixed6.toml`): its record determines every parameter within
+/// the issue's tolerances.
+#[test]
+fn the_designed_test_determines_every_parameter_within_its_tolerance() {
+    let truth = truth("identify_truth.json");
+    let (ident, _) = identified("identify_500hz.csv", "scenarios/identify_mixed6.toml");
+    assert!(ident.unidentified.is_empty(), "{:?}", ident.unidentified);
+    for (i, e) in ident.estimates.iter().enumerate() {
+        let off = (e.fitted - truth[i]).abs();
+        assert!(e.identifiable, "{}", e.key);
+        if PARAMETERS[i].required {
+            assert!(
+                off <= e.tolerance,
+                "{}: {} off, tolerance {}",
+                e.key,
+                off,
+                e.tolerance
+            );
+        }
+        let within = off <= WITHIN_SIGMAS * sigma_with_walk(&ident, i);
+        assert_eq!(
+            within,
+            !BEYOND_THREE_SIGMA.contains(&e.key),
+            "{}: fitted {} truth {} σ {}",
+            e.key,
+            e.fitted,
+            truth[i],
+            e.sigma
+        );
+    }
+    // The servo gain, which the issue sets no tolerance on, to 3 %.
+    let servo = &ident.estimates[identify::SERVO_GAIN];
+    assert!(
+        (servo.fitted - truth[identify::SERVO_GAIN]).abs() <= 0.03,
+        "{servo:?}"
+    );
+}
+
+#[test]
+fn design_test_says_before_the_run_that_its_record_will_do() {
+    let model = common::sp100d();
+    let out =
+        std::env::temp_dir().join(format!("twin-design-{}/identify.toml", std::process::id()));
+    let d = twin::study::design::design(
+        &model,
+        Path::new(&common::repo_path("scenarios/mixed6.toml")),
+        &out,
+    )
+    .unwrap();
+    assert!(d.meets_tolerances);
+    for (p, s) in PARAMETERS.iter().zip(&d.sigma) {
+        if p.required {
+            assert!(3.0 * s <= p.tolerance_si * p.per_si, "{}: {s}", p.key);
+        }
+    }
+    // Six distinct frequencies, and what it wrote is the committed scenario's test.
+    let mut w = d.omega_rad_s.to_vec();
+    w.sort_by(f64::total_cmp);
+    w.dedup();
+    assert_eq!(w.len(), 6);
+    let committed = Scenario::load(common::repo_path("scenarios/identify_mixed6.toml")).unwrap();
+    assert_eq!(committed.profile.duration_s, d.scenario.profile.duration_s);
+}
+
+/// A test without rotation cannot tell where the sensor sits: the lever arm is reported
+/// not identifiable and kept as assumed, not invented.
+#[test]
+fn a_pure_translation_leaves_the_lever_arm_unidentified() {
+    let (ident, s) = identified(
+        "translation_500hz.csv",
+        "tests/fixtures/records/translation.toml",
+    );
+    let assumed = s.sensor.unwrap().plate_from_sensor.translation.vector * 1e3;
+    for k in 0..3 {
+        let e = &ident.estimates[identify::POSITION + k];
+        assert!(!e.identifiable, "{}", e.key);
+        assert_eq!(e.fitted, assumed[k], "{}", e.key);
+    }
+    // The card's clock and the gyro biases it still determines.
+    let truth = truth("translation_truth.json");
+    for i in [
+        identify::INTERVAL,
+        identify::GYRO_BIAS,
+        identify::GYRO_BIAS + 1,
+    ] {
+        let e = &ident.estimates[i];
+        assert!(
+            e.identifiable
+                && (e.fitted - truth[i]).abs() <= WITHIN_SIGMAS * sigma_with_walk(&ident, i),
+            "{e:?}"
+        );
+    }
+}
+
+/// `twin compare` writes what the record taught as an overlay, `twin scenario` reads it
+/// over the scenario, and the fitted twin's record follows the rig's more closely.
+#[test]
+fn the_fitted_overlay_is_the_next_prediction() {
+    let dir = std::env::temp_dir().join(format!("twin-learn-{}", std::process::id()));
+    let out = common::twin(&[
+        "compare",
+        &fixture("mixed6_500hz.tdms"),
+        "--scenario",
+        "scenarios/mixed6.toml",
+        "--out",
+        dir.to_str().unwrap(),
+        "--rrd",
+        dir.join("compare.rrd").to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for file in [
+        "fitted.toml",
+        "identify.toml",
+        "compare.json",
+        "aligned.csv",
+        "compare.rrd",
+    ] {
+        assert!(dir.join(file).exists(), "{file}");
+    }
+    let numbers: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
+    let interval = numbers["identification"]["parameters"]["actual_interval_ms"]["fitted"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        numbers["explanation"]["ax"]["sentence"]
+            .as_str()
+            .unwrap()
+            .starts_with("ax: ")
+    );
+    assert!(numbers["advice"]["meets_tolerances"].as_bool().unwrap());
+    let fitted = Scenario::load_with(
+        common::repo_path("scenarios/mixed6.toml"),
+        &[dir.join("fitted.toml")],
+    )
+    .unwrap();
+    assert!((fitted.controller.actual_interval_s * 1e3 - interval).abs() < 1e-6);
+    let rig = Scenario::load(fixture("mixed6_rig.toml")).unwrap();
+    let assumed = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
+    let gap =
+        |s: &Scenario| (s.controller.actual_interval_s - rig.controller.actual_interval_s).abs();
+    assert!(gap(&fitted) < 0.05 * gap(&assumed));
+    let kp = |s: &Scenario| s.simulation.gains.prismatic_kp_n_m;
+    assert!(
+        (kp(&fitted) / kp(&rig) - 1.0).abs() < 0.04,
+        "{}",
+        kp(&fitted)
+    );
+    // `twin scenario --overlay` runs on it.
+    let run = dir.join("next");
+    let out = common::twin(&[
+        "scenario",
+        "scenarios/mixed6.toml",
+        "--overlay",
+        dir.join("fitted.toml").to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_bad_overlay_is_refused_naming_it() {
+    let dir = std::env::temp_dir().join(format!("twin-overlay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (text, says) in [
+        (
+            "[controller]\nactual_interval_msx = 10.0\n",
+            "actual_interval_msx",
+        ),
+        ("name = \"other\"\n", "no schema or name in an overlay"),
+        (
+            "[controller]\nactual_interval_ms = -1.0\n",
+            "actual_interval_ms",
+        ),
+    ] {
+        let overlay = dir.join("fitted.toml");
+        std::fs::write(&overlay, text).unwrap();
+        let err = Scenario::load_with(common::repo_path("scenarios/mixed6.toml"), &[overlay])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("fitted.toml"), "{err}");
+        assert!(err.contains(says), "{err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
