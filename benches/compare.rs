@@ -25,10 +25,7 @@ const SCENARIO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/mixed6.to
 fn identified(model: &RigModel, scenario: &Scenario) -> identify::Identification {
     let channels = record::load(Path::new(RECORD), &CaptureToml::default()).expect("record");
     let c = compare::compare(model, scenario, &channels, 10.0).expect("compares");
-    let data = Data {
-        times_s: c.rows.iter().map(|r| r.0 + c.offset_s).collect(),
-        values: std::array::from_fn(|k| c.rows.iter().map(|r| r.1[k]).collect()),
-    };
+    let data = Data::of_record(&channels, scenario).expect("record");
     let problem =
         Problem::new(model, scenario, scenario.profile.duration_s * 1.02 + 0.1).expect("problem");
     identify::identify(&problem, &data, c.offset_s).expect("identifies")

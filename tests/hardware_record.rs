@@ -196,3 +196,75 @@ fn twin_compare_writes_its_numbers_the_aligned_record_and_figures() {
     }
     std::fs::remove_dir_all(&out_dir).ok();
 }
+
+/// The motion card's encoder log beside the sensor's channels: mapped by
+/// `[capture.joints]`, compared with the twin's encoder and the card's set-point.
+/// The log here is the rig's own (its twin, with the rig's truth: the card at 10.09 ms,
+/// softer servos) at the record's times, in millimetres from home.
+#[test]
+fn an_encoder_log_is_compared_with_the_twins() {
+    use twin::study;
+    let model = common::sp100d();
+    let rig = Scenario::load(fixture("mixed6_rig.toml")).unwrap();
+    let options = study::Options {
+        budget: false,
+        ..Default::default()
+    };
+    let run = study::run(&model, &rig, 10.0, options).unwrap();
+    let trace = &run.trace;
+    let text = std::fs::read_to_string(fixture("mixed6_500hz.csv")).unwrap();
+    let mut lines = text.lines();
+    let mut csv = format!("{},Enc leg1 (mm)\n", lines.next().unwrap());
+    let start = 0.299;
+    for line in lines {
+        let t: f64 = line.split(',').next().unwrap().parse().unwrap();
+        // The encoder at the end of the physics step nearest the record's time.
+        let k = (((t - start) / 1e-3).round() as i64 - 1).clamp(0, trace.len() as i64 - 1);
+        csv += &format!("{line},{:.6}\n", trace[k as usize].report.position[0] * 1e3);
+    }
+    let dir = std::env::temp_dir().join(format!("twin-encoder-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("with_encoder.csv");
+    std::fs::write(&file, csv).unwrap();
+    let map = dir.join("map.toml");
+    std::fs::write(
+        &map,
+        "[capture.joints.leg1_prismatic]\nchannel = \"Enc leg1 (mm)\"\nunits = \"mm\"\n",
+    )
+    .unwrap();
+    let capture = CaptureToml::load(&map).unwrap();
+    let channels = record::load(&file, &capture).unwrap();
+    assert_eq!(channels.joints.len(), 1);
+    let scenario = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
+    let c = compare::compare(&model, &scenario, &channels, 10.0).unwrap();
+    let j = &c.joints[0];
+    assert_eq!(j.joint, "leg1_prismatic");
+    let travel: f64 = {
+        let v: Vec<f64> = trace.iter().map(|s| s.report.position[0]).collect();
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+    };
+    assert!(j.correlation > 0.999, "{j:?}");
+    assert!(j.rms_vs_twin < 0.05 * travel, "{j:?} against {travel}");
+    assert!(j.rms_vs_setpoint > 0.0, "{j:?}");
+    // A joint the rig does not have, and a channel the file lacks, are refused.
+    for (text, says) in [
+        (
+            "[capture.joints.leg4_prismatic]\nchannel = \"x\"\nunits = \"mm\"\n",
+            "capture.joints.leg4_prismatic",
+        ),
+        (
+            "[capture.joints.leg1_active]\nchannel = \"Enc 9\"\nunits = \"deg\"\n",
+            "capture.joints.leg1_active.channel = \"Enc 9\"",
+        ),
+    ] {
+        std::fs::write(&map, text).unwrap();
+        let capture = CaptureToml::load(&map).unwrap();
+        let err = record::load(&file, &capture).unwrap_err().to_string();
+        assert!(
+            err.contains(says) && err.contains("with_encoder.csv"),
+            "{err}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -40,10 +40,7 @@ pub fn compare_cmd(
     let c = compare::compare(model, &scenario, &channels, 10.0).with_context(context)?;
 
     // 3. Identify.
-    let data = Data {
-        times_s: c.rows.iter().map(|r| r.0 + c.offset_s).collect(),
-        values: std::array::from_fn(|k| c.rows.iter().map(|r| r.1[k]).collect()),
-    };
+    let data = Data::of_record(&channels, &scenario).with_context(context)?;
     let stretch = (scenario.controller.actual_interval_s
         / scenario.controller.planning_interval_s())
     .max(1.0);
@@ -54,6 +51,11 @@ pub fn compare_cmd(
     )
     .with_context(context)?;
     let ident = identify::identify(&problem, &data, c.offset_s).with_context(context)?;
+    // The fitted twin at the comparison's samples, for the files and figures.
+    let overlap: Vec<f64> = c.rows.iter().map(|r| r.0 + c.offset_s).collect();
+    let fitted = problem
+        .predict(&ident.theta, &overlap)
+        .with_context(context)?;
 
     // 5. Learn: the overlay, and the fitted scenario it makes.
     run.write("fitted.toml", &ident.overlay(&problem, &channels.source))?;
@@ -81,14 +83,14 @@ pub fn compare_cmd(
         Some(d)
     };
 
-    run.write("aligned.csv", &aligned_csv(&c, &ident))?;
+    run.write("aligned.csv", &aligned_csv(&c, &fitted))?;
     if plots {
-        let figures = twin::output::plots::compare_figures(&c, &scenario.name);
+        let figures = twin::output::plots::compare_figures(&c, &fitted, &scenario.name);
         super::write_figures(&mut run, &figures, std::io::stdout())?;
     }
     if let Some(file) = &rrd {
         let path = run.locate(file);
-        write_recording(&path, &scenario, &c, &data, &ident, &explanation)?;
+        write_recording(&path, &scenario, &c, &fitted, &explanation)?;
     }
     let report = compare_json(
         &channels,
@@ -181,23 +183,30 @@ fn write_recording(
     path: &Path,
     scenario: &Scenario,
     c: &compare::Comparison,
-    data: &Data,
-    ident: &Identification,
+    fitted: &[Vec<f64>; 6],
     explanation: &[compare::AxisExplanation],
 ) -> Result<()> {
     let times: Vec<f64> = c.rows.iter().map(|r| r.0).collect();
+    let record: [Vec<f64>; 6] = std::array::from_fn(|k| c.rows.iter().map(|r| r.1[k]).collect());
     let twin_before: [Vec<f64>; 6] =
         std::array::from_fn(|k| c.rows.iter().map(|r| r.2[k]).collect());
+    let residual: [Vec<f64>; 6] = std::array::from_fn(|k| {
+        record[k]
+            .iter()
+            .zip(&fitted[k])
+            .map(|(a, b)| a - b)
+            .collect()
+    });
     twin::output::recording::write_compare(
         path,
         scenario,
         &times,
         &[
-            ("record", [80, 160, 255], &data.values),
+            ("record", [80, 160, 255], &record),
             ("twin as assumed", [150, 150, 150], &twin_before),
-            ("twin fitted", [255, 190, 0], &ident.fitted),
+            ("twin fitted", [255, 190, 0], fitted),
         ],
-        &ident.residual,
+        &residual,
         explanation
             .iter()
             .map(|e| format!("- {}\n", e.sentence))
@@ -235,6 +244,7 @@ fn compare_json(
         },
         "vs_twin": per_axis(&c.vs_twin),
         "vs_thesis": per_axis(&c.vs_thesis),
+        "joints": c.joints.iter().map(|j| (j.joint.to_string(), serde_json::to_value(j).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
         "identification": identification_json(ident),
         "explanation": AXES.iter().zip(explanation).map(|(a, e)| (a.to_string(), serde_json::to_value(e).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
         "advice": advice.map(|d| design_json(d, IDENTIFY_FILE)),
@@ -326,6 +336,22 @@ fn print_summary(
             ident.rms_after[k]
         );
     }
+    for j in &c.joints {
+        let (scale, unit) = if j.joint.ends_with("prismatic") {
+            (1e3, "mm")
+        } else {
+            (180.0 / std::f64::consts::PI, "°")
+        };
+        println!(
+            "{} ({:?} `{}`): RMS {:.4} {unit} from the twin's (correlation {:.4}), {:.4} {unit} from the card's set-point",
+            j.joint,
+            j.kind,
+            j.channel,
+            j.rms_vs_twin * scale,
+            j.correlation,
+            j.rms_vs_setpoint * scale
+        );
+    }
     println!(
         "identified ({} physics runs, {:.1} s of {:.1} s):",
         ident.physics.0, ident.physics.1, ident.wall_s
@@ -375,7 +401,7 @@ fn print_summary(
 
 /// `aligned.csv`: per overlap sample the command time, the record, the twin as
 /// assumed, eq. 6.x and the fitted twin.
-fn aligned_csv(c: &compare::Comparison, ident: &Identification) -> String {
+fn aligned_csv(c: &compare::Comparison, fitted: &[Vec<f64>; 6]) -> String {
     let mut out = String::from("time_s");
     for prefix in ["record", "twin", "thesis", "fitted"] {
         for (k, axis) in AXES.iter().enumerate() {
@@ -388,8 +414,8 @@ fn aligned_csv(c: &compare::Comparison, ident: &Identification) -> String {
         for v in rec.iter().chain(twin).chain(thesis) {
             out += &format!(",{v:.6e}");
         }
-        for fitted in &ident.fitted {
-            out += &format!(",{:.6e}", fitted[k]);
+        for axis in fitted {
+            out += &format!(",{:.6e}", axis[k]);
         }
         out.push('\n');
     }

@@ -519,7 +519,11 @@ fn axis_figure(study: &Study, axis: usize, file: String, title: String) -> Figur
 /// record beside the twin's prediction and eq. 6.x (the record's reading at rest
 /// removed from both as the thesis does) on the command's time, and the record less the
 /// twin on a panel below.
-pub fn compare_figures(c: &crate::study::compare::Comparison, scenario: &str) -> Vec<Figure> {
+pub fn compare_figures(
+    c: &crate::study::compare::Comparison,
+    fitted: &[Vec<f64>; 6],
+    scenario: &str,
+) -> Vec<Figure> {
     (0..6)
         .map(|axis| {
             let (scale, unit) = thesis_unit(axis);
@@ -544,7 +548,16 @@ pub fn compare_figures(c: &crate::study::compare::Comparison, scenario: &str) ->
                 x_label: "time from the command's start (s)".into(),
                 y_label: format!("{} ({unit})", AXES[axis]),
                 series: vec![
-                    line("the twin's prediction", 4, &|r| r.2[axis] - rest),
+                    line("the twin as assumed", 4, &|r| r.2[axis] - rest),
+                    Series::line(
+                        "the twin fitted to the record",
+                        c.rows
+                            .iter()
+                            .zip(&fitted[axis])
+                            .map(|(r, f)| (r.0, scale * (f - rest)))
+                            .collect(),
+                        2,
+                    ),
                     line("the hardware record", 1, &|r| r.1[axis] - rest),
                     line(&format!("expected from the command ({formula})"), 2, &|r| {
                         r.3[axis]
@@ -552,7 +565,18 @@ pub fn compare_figures(c: &crate::study::compare::Comparison, scenario: &str) ->
                 ],
                 below: Some(Panel {
                     y_label: format!("record − twin ({unit})"),
-                    series: vec![line("record − twin", 1, &|r| r.1[axis] - r.2[axis])],
+                    series: vec![
+                        line("record − twin as assumed", 1, &|r| r.1[axis] - r.2[axis]),
+                        Series::line(
+                            "record − fitted twin",
+                            c.rows
+                                .iter()
+                                .zip(&fitted[axis])
+                                .map(|(r, f)| (r.0, scale * (r.1[axis] - f)))
+                                .collect(),
+                            1,
+                        ),
+                    ],
                 }),
                 ..Default::default()
             }

@@ -342,6 +342,81 @@ fn plus_one() -> f64 {
     1.0
 }
 
+/// The actuated joints a record may log, in the twin's order [Δd1 Δd2 Δd3 θ1 θ2 θ3]
+/// (`twin export`'s columns without their unit).
+pub const JOINTS: [&str; 6] = [
+    "leg1_prismatic",
+    "leg2_prismatic",
+    "leg3_prismatic",
+    "leg1_active",
+    "leg2_active",
+    "leg3_active",
+];
+
+/// What a joint's channel logs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    /// The motion card's encoder: where the joint is.
+    Encoder,
+    /// The card's set-point: where it was asked to be.
+    Setpoint,
+}
+
+/// The unit of a joint's channel: a change from the home pose.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointUnits {
+    /// Millimetres (a prismatic joint).
+    Mm,
+    /// Metres.
+    M,
+    /// Degrees (a revolute joint).
+    Deg,
+    /// Radians.
+    Rad,
+}
+
+impl JointUnits {
+    fn per_si(self) -> f64 {
+        match self {
+            JointUnits::Mm => 1e3,
+            JointUnits::M | JointUnits::Rad => 1.0,
+            JointUnits::Deg => 180.0 / std::f64::consts::PI,
+        }
+    }
+}
+
+/// `[capture.joints.<joint>]`: a channel logging a joint, as a change from home.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointChannelToml {
+    /// Its name in the file.
+    pub channel: String,
+    /// Encoder (default) or set-point.
+    #[serde(default = "encoder")]
+    pub kind: JointKind,
+    /// Its unit.
+    pub units: JointUnits,
+}
+
+fn encoder() -> JointKind {
+    JointKind::Encoder
+}
+
+/// One joint's log in a record.
+#[derive(Clone, Debug)]
+pub struct JointChannel {
+    /// The joint's index in [`JOINTS`].
+    pub joint: usize,
+    /// What it logs.
+    pub kind: JointKind,
+    /// The channel's name in the file.
+    pub channel: String,
+    /// The values, changes from home in SI units (m, rad).
+    pub values: Vec<f64>,
+}
+
 /// `[capture]`: how a record's channels map onto the sensor.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -358,6 +433,10 @@ pub struct CaptureToml {
     /// axis as a word, e.g. `AR10 Ax (V)`).
     #[serde(default)]
     pub channels: BTreeMap<String, ChannelToml>,
+    /// Per actuated joint ([`JOINTS`]), the channel of its encoder or set-point log
+    /// (none by default).
+    #[serde(default)]
+    pub joints: BTreeMap<String, JointChannelToml>,
 }
 
 fn default_units() -> Units {
@@ -371,6 +450,7 @@ impl Default for CaptureToml {
             units: Units::Volts,
             group: None,
             channels: BTreeMap::new(),
+            joints: BTreeMap::new(),
         }
     }
 }
@@ -408,6 +488,8 @@ pub struct SensorChannels {
     pub interval_s: f64,
     /// Per axis in [`AXES`] order: (file channel, units, values × sign).
     pub axes: Vec<(String, Units, Vec<f64>)>,
+    /// The joints' logs the map names, in [`JOINTS`] order.
+    pub joints: Vec<JointChannel>,
 }
 
 /// The channel the map names for `axis`, or the only one whose name has it as a word.
@@ -515,11 +597,50 @@ pub fn load(path: &Path, capture: &CaptureToml) -> Result<SensorChannels, Record
             ))
         })
         .collect::<Result<Vec<_>, _>>()?;
+    let mut joints = Vec::new();
+    for (key, spec) in &capture.joints {
+        let joint = JOINTS.iter().position(|j| j == key).ok_or_else(|| {
+            RecordError::new(
+                &file,
+                format!(
+                    "capture.joints.{key}: expected one of {}",
+                    JOINTS.join(", ")
+                ),
+            )
+        })?;
+        let (channel, values) = table
+            .channels
+            .iter()
+            .find(|c| c.0 == spec.channel)
+            .ok_or_else(|| {
+                RecordError::new(
+                    &file,
+                    format!(
+                        "capture.joints.{key}.channel = \"{}\": no such channel; the file has {}",
+                        spec.channel,
+                        table
+                            .channels
+                            .iter()
+                            .map(|c| format!("`{}`", c.0))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?;
+        joints.push(JointChannel {
+            joint,
+            kind: spec.kind,
+            channel: channel.clone(),
+            values: values.iter().map(|v| v / spec.units.per_si()).collect(),
+        });
+    }
+    joints.sort_by_key(|j| j.joint);
     Ok(SensorChannels {
         source: file,
         format,
         start_s: table.start_s,
         interval_s: table.interval_s,
         axes,
+        joints,
     })
 }

@@ -43,6 +43,27 @@ pub struct AxisComparison {
     pub phase_lag_deg: f64,
 }
 
+/// How one joint's log in the record compares with the twin.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct JointComparison {
+    /// The joint ([`crate::record::JOINTS`]).
+    pub joint: &'static str,
+    /// What the record logs of it.
+    pub kind: crate::record::JointKind,
+    /// The record's channel.
+    pub channel: String,
+    /// RMS of the log less the twin's same quantity (its encoder, or the card's
+    /// set-point) (m or rad).
+    pub rms_vs_twin: f64,
+    /// Largest |log − twin|.
+    pub max_vs_twin: f64,
+    /// Correlation with the twin's.
+    pub correlation: f64,
+    /// RMS of the log less the card's set-point in the twin (m or rad): for an encoder,
+    /// how far the real servo trails the card.
+    pub rms_vs_setpoint: f64,
+}
+
 /// One sample of the overlap: command time (s), then the record, the twin and eq. 6.x
 /// (m/s², rad/s).
 pub type AlignedSample = (f64, [f64; 6], [f64; 6], [f64; 6]);
@@ -71,6 +92,8 @@ pub struct Comparison {
     pub vs_thesis: Vec<AxisComparison>,
     /// Per overlap sample: command time (s), record, twin, thesis (m/s², rad/s).
     pub rows: Vec<AlignedSample>,
+    /// The joints' logs the record has, against the twin's.
+    pub joints: Vec<JointComparison>,
 }
 
 /// The record's channels in physical units, per axis in [`AXES`] order.
@@ -230,7 +253,9 @@ pub fn compare(
             phase_lag_deg,
         }
     };
+    let joints = compare_joints(record, &study.trace, &inside, &command_time);
     Ok(Comparison {
+        joints,
         record_rate_hz: 1.0 / dt,
         twin_rate_hz: 1.0 / twin.interval_s,
         record_samples: n,
@@ -242,6 +267,75 @@ pub fn compare(
         vs_thesis: (0..6).map(|c| axis(c, &|r| r.3[c], rest[c])).collect(),
         rows: out_rows,
     })
+}
+
+/// Each joint log of `record` over the overlap samples `inside` (at `command_time`)
+/// against the twin's `trace`: its encoder or the card's set-point, linear between
+/// steps and held at the ends.
+fn compare_joints(
+    record: &SensorChannels,
+    trace: &[super::StepTrace],
+    inside: &[usize],
+    command_time: &[f64],
+) -> Vec<JointComparison> {
+    if trace.len() < 2 {
+        return Vec::new();
+    }
+    let at = |t: f64, pick: &dyn Fn(&super::StepTrace) -> f64| {
+        let (first, step) = (trace[0].time_s, trace[1].time_s - trace[0].time_s);
+        let x = ((t - first) / step).clamp(0.0, (trace.len() - 1) as f64);
+        let k = (x.floor() as usize).min(trace.len() - 2);
+        let u = x - k as f64;
+        pick(&trace[k]) + u * (pick(&trace[k + 1]) - pick(&trace[k]))
+    };
+    record
+        .joints
+        .iter()
+        .map(|j| {
+            let c = j.joint;
+            let log: Vec<f64> = inside.iter().map(|&k| j.values[k]).collect();
+            let setpoint: Vec<f64> = inside
+                .iter()
+                .map(|&k| at(command_time[k], &|s| s.setpoint[c]))
+                .collect();
+            let twin: Vec<f64> = match j.kind {
+                crate::record::JointKind::Setpoint => setpoint.clone(),
+                crate::record::JointKind::Encoder => inside
+                    .iter()
+                    .map(|&k| at(command_time[k], &|s| s.report.position[c]))
+                    .collect(),
+            };
+            let diff =
+                |other: &[f64]| -> Vec<f64> { log.iter().zip(other).map(|(a, b)| a - b).collect() };
+            let d = diff(&twin);
+            JointComparison {
+                joint: crate::record::JOINTS[c],
+                kind: j.kind,
+                channel: j.channel.clone(),
+                rms_vs_twin: super::rms(d.iter().copied()),
+                max_vs_twin: d.iter().fold(0.0, |m, x| m.max(x.abs())),
+                correlation: correlation(&log, &twin),
+                rms_vs_setpoint: super::rms(diff(&setpoint).into_iter()),
+            }
+        })
+        .collect()
+}
+
+/// Pearson's correlation of `a` and `b` (0 where either is constant).
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().max(1) as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma).powi(2);
+        sbb += (y - mb).powi(2);
+    }
+    if saa > 0.0 && sbb > 0.0 {
+        sab / (saa * sbb).sqrt()
+    } else {
+        0.0
+    }
 }
 
 /// The record's time of the command's start: [`misfit`] least over every offset at which

@@ -150,6 +150,12 @@ pub const PARAMETERS: [Parameter; COUNT] = [
 /// Five sits in the gap.
 pub const NOT_IDENTIFIABLE_BEYOND: f64 = 5.0;
 
+/// The central difference of a parameter that moves the plate steps this many of its
+/// tolerances each way: the record's change for one tolerance of the servo gain is
+/// near the physics' own round-off between runs, and the difference with one step
+/// made its σ vary 1.5× between two records of one test.
+pub const PHYSICS_DIFFERENCE: f64 = 5.0;
+
 /// Pairs correlated beyond this are flagged as degenerate.
 pub const DEGENERATE_CORRELATION: f64 = 0.95;
 
@@ -178,6 +184,35 @@ pub struct Data {
 type PhysicsKey = (f64, f64);
 /// A physics run's plate, one motion per step, shared between the fit's threads.
 type Motion = Arc<Vec<PlateMotion>>;
+
+impl Data {
+    /// The whole of `record`, in physical units ([`super::compare::physical`]).
+    pub fn of_record(
+        record: &crate::record::SensorChannels,
+        scenario: &Scenario,
+    ) -> Result<Self, StudyError> {
+        let values = super::compare::physical(record, scenario)?;
+        let n = values.first().map_or(0, Vec::len);
+        Ok(Self {
+            times_s: (0..n)
+                .map(|k| record.start_s + k as f64 * record.interval_s)
+                .collect(),
+            values: std::array::from_fn(|c| values[c].clone()),
+        })
+    }
+
+    /// The samples whose time less `offset_s` lies within [0, `duration_s`]: the move,
+    /// the command starting at `offset_s`.
+    pub fn during(&self, offset_s: f64, duration_s: f64) -> Self {
+        let inside: Vec<usize> = (0..self.times_s.len())
+            .filter(|&k| (0.0..=duration_s).contains(&(self.times_s[k] - offset_s)))
+            .collect();
+        Self {
+            times_s: inside.iter().map(|&k| self.times_s[k]).collect(),
+            values: std::array::from_fn(|c| inside.iter().map(|&k| self.values[c][k]).collect()),
+        }
+    }
+}
 
 /// The twin as a function of the parameters.
 pub struct Problem<'a> {
@@ -381,9 +416,17 @@ impl<'a> Problem<'a> {
         theta: &[f64; COUNT],
         times_s: &[f64],
     ) -> Result<Vec<[Vec<f64>; 6]>, StudyError> {
+        // The step of the central difference, in tolerances.
+        let h = |i: usize| {
+            if PARAMETERS[i].moves_plate {
+                PHYSICS_DIFFERENCE
+            } else {
+                1.0
+            }
+        };
         let shifted = |i: usize, sign: f64| {
             let mut t = *theta;
-            t[i] += sign * PARAMETERS[i].tolerance_si;
+            t[i] += sign * h(i) * PARAMETERS[i].tolerance_si;
             t
         };
         // The physics runs first, in parallel (each cached).
@@ -403,7 +446,10 @@ impl<'a> Problem<'a> {
                 let (up, down) = (shifted(i, 1.0), shifted(i, -1.0));
                 let (a, b) = (self.predict(&up, times_s)?, self.predict(&down, times_s)?);
                 Ok(std::array::from_fn(|c| {
-                    a[c].iter().zip(&b[c]).map(|(x, y)| 0.5 * (x - y)).collect()
+                    a[c].iter()
+                        .zip(&b[c])
+                        .map(|(x, y)| 0.5 * (x - y) / h(i))
+                        .collect()
                 }))
             })
             .collect()
@@ -555,7 +601,9 @@ pub struct Identification {
     pub rms_after: [f64; 6],
     /// χ² of the whitened residual per degree of freedom.
     pub chi2_per_dof: f64,
-    /// The residual after the fit, per channel at the record's times.
+    /// The record's times of the samples fitted: the move as the fit times it (s).
+    pub times_s: Vec<f64>,
+    /// The residual after the fit, per channel at those times.
     pub residual: [Vec<f64>; 6],
     /// The twin's reading after the fit.
     pub fitted: [Vec<f64>; 6],
@@ -754,10 +802,19 @@ fn determined(info: &DMatrix<f64>) -> (Vec<[f64; COUNT]>, Vec<Unidentified>, [bo
 /// with that noise, and the final fit in those directions from the assumed values.
 pub fn identify(
     problem: &Problem,
-    data: &Data,
+    record: &Data,
     time_offset_s: f64,
 ) -> Result<Identification, StudyError> {
     let wall = std::time::Instant::now();
+    let duration = problem.scenario.profile.duration_s;
+    let data = &record.during(time_offset_s, duration);
+    if data.times_s.len() < 2 * COUNT {
+        return Err(StudyError::Failed(format!(
+            "the record holds {} samples of the move; the identification needs at least {}",
+            data.times_s.len(),
+            2 * COUNT
+        )));
+    }
     let assumed = problem.assumed(time_offset_s);
     let before = problem.residual(&assumed, data)?;
     // First in the directions the record would determine with the sensor's stated noise.
@@ -772,6 +829,9 @@ pub fn identify(
     let (kept, _, _) = determined(&information(&d, &stated));
     let zeros = vec![0.0; kept.len()];
     let (first, evaluations_a) = minimise(problem, data, stated, assumed, kept, zeros)?;
+    // The move as the first fit times it: the pre-fit alignment is off where the
+    // card's clock is (18 ms over a 12 s test at 0.3 %).
+    let data = &record.during(first[TIME_OFFSET], duration);
     let noise = measured_noise(&problem.residual(&first, data)?);
     let d = problem.sensitivities(&first, &data.times_s)?;
     let (kept, unidentified, fixed) = determined(&information(&d, &noise));
@@ -847,6 +907,7 @@ pub fn identify(
     }
     let fitted = problem.predict(&theta, &data.times_s)?;
     Ok(Identification {
+        times_s: data.times_s.clone(),
         estimates,
         theta,
         assumed,
