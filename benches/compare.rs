@@ -14,7 +14,7 @@ use twin::model::RigModel;
 use twin::record::{self, CaptureToml};
 use twin::scenario::Scenario;
 use twin::study::compare;
-use twin::study::identify::{self, Data, Problem};
+use twin::study::identify::{self, Problem};
 
 const RECORD: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -25,7 +25,7 @@ const SCENARIO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/mixed6.to
 fn identified(model: &RigModel, scenario: &Scenario) -> identify::Identification {
     let channels = record::load(Path::new(RECORD), &CaptureToml::default()).expect("record");
     let c = compare::compare(model, scenario, &channels, 10.0).expect("compares");
-    let data = Data::of_record(&channels, scenario).expect("record");
+    let data = compare::record_data(&channels, scenario).expect("record");
     let problem =
         Problem::new(model, scenario, scenario.profile.duration_s * 1.02 + 0.1).expect("problem");
     identify::identify(&problem, &data, c.offset_s).expect("identifies")

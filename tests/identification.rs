@@ -16,7 +16,7 @@ use std::path::Path;
 use twin::record::{self, CaptureToml};
 use twin::scenario::Scenario;
 use twin::study::compare;
-use twin::study::identify::{self, COUNT, Data, Identification, PARAMETERS, Problem};
+use twin::study::identify::{self, COUNT, Identification, PARAMETERS, Problem};
 
 fn fixture(name: &str) -> String {
     common::repo_path(&format!("tests/fixtures/records/{name}"))
@@ -35,7 +35,7 @@ fn identified(record_file: &str, scenario: &str) -> (Identification, Scenario) {
     let s = Scenario::load(common::repo_path(scenario)).unwrap();
     let channels = record::load(Path::new(&fixture(record_file)), &CaptureToml::default()).unwrap();
     let c = compare::compare(&model, &s, &channels, 10.0).unwrap();
-    let data = Data::of_record(&channels, &s).unwrap();
+    let data = compare::record_data(&channels, &s).unwrap();
     let problem = Problem::new(&model, &s, s.profile.duration_s * 1.02 + 0.1).unwrap();
     (identify::identify(&problem, &data, c.offset_s).unwrap(), s)
 }

@@ -12,7 +12,7 @@ use twin::scenario::Scenario;
 use twin::study;
 use twin::study::compare::{self, AxisComparison};
 use twin::study::design::{self, Design};
-use twin::study::identify::{self, Data, Identification, PARAMETERS, Problem};
+use twin::study::identify::{self, Identification, PARAMETERS, Problem};
 
 pub fn compare_cmd(
     model: &RigModel,
@@ -40,7 +40,7 @@ pub fn compare_cmd(
     let c = compare::compare(model, &scenario, &channels, 10.0).with_context(context)?;
 
     // 3. Identify.
-    let data = Data::of_record(&channels, &scenario).with_context(context)?;
+    let data = compare::record_data(&channels, &scenario).with_context(context)?;
     let stretch = (scenario.controller.actual_interval_s
         / scenario.controller.planning_interval_s())
     .max(1.0);

@@ -120,6 +120,22 @@ fn spec_of(scenario: &Scenario) -> Result<&crate::sensor::imu::ImuSpec, StudyErr
     scenario.sensor.as_ref().ok_or(StudyError::NoSensor)
 }
 
+/// The whole of `record` in physical units ([`physical`]), on its own times, for the
+/// identification.
+pub fn record_data(
+    record: &SensorChannels,
+    scenario: &Scenario,
+) -> Result<super::identify::Data, StudyError> {
+    let values = physical(record, scenario)?;
+    let n = values.first().map_or(0, Vec::len);
+    Ok(super::identify::Data {
+        times_s: (0..n)
+            .map(|k| record.start_s + k as f64 * record.interval_s)
+            .collect(),
+        values: std::array::from_fn(|c| values[c].clone()),
+    })
+}
+
 /// A twin channel at any command time: linear between its samples, held at its ends.
 struct Signal<'a> {
     rows: &'a [Row],

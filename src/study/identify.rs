@@ -186,21 +186,6 @@ type PhysicsKey = (f64, f64);
 type Motion = Arc<Vec<PlateMotion>>;
 
 impl Data {
-    /// The whole of `record`, in physical units ([`super::compare::physical`]).
-    pub fn of_record(
-        record: &crate::record::SensorChannels,
-        scenario: &Scenario,
-    ) -> Result<Self, StudyError> {
-        let values = super::compare::physical(record, scenario)?;
-        let n = values.first().map_or(0, Vec::len);
-        Ok(Self {
-            times_s: (0..n)
-                .map(|k| record.start_s + k as f64 * record.interval_s)
-                .collect(),
-            values: std::array::from_fn(|c| values[c].clone()),
-        })
-    }
-
     /// The samples whose time less `offset_s` lies within [0, `duration_s`]: the move,
     /// the command starting at `offset_s`.
     pub fn during(&self, offset_s: f64, duration_s: f64) -> Self {
@@ -880,6 +865,31 @@ pub fn identify(
             }
         })
         .collect();
+    let (correlation, degenerate) = correlations(&full);
+    let fitted = problem.predict(&theta, &data.times_s)?;
+    Ok(Identification {
+        times_s: data.times_s.clone(),
+        estimates,
+        theta,
+        assumed,
+        unidentified,
+        degenerate,
+        correlation,
+        noise,
+        rms_before: rms_of(&before),
+        rms_after: rms_of(&residual),
+        chi2_per_dof,
+        residual,
+        fitted,
+        evaluations: (evaluations_a, evaluations_b),
+        physics: problem.physics_runs(),
+        wall_s: wall.elapsed().as_secs_f64(),
+    })
+}
+
+/// The correlation matrix of the covariance `full` (0 where a variance is not finite)
+/// and the pairs correlated beyond [`DEGENERATE_CORRELATION`].
+fn correlations(full: &DMatrix<f64>) -> (Vec<Vec<f64>>, Vec<Degenerate>) {
     let correlation: Vec<Vec<f64>> = (0..COUNT)
         .map(|i| {
             (0..COUNT)
@@ -905,25 +915,7 @@ pub fn identify(
             }
         }
     }
-    let fitted = problem.predict(&theta, &data.times_s)?;
-    Ok(Identification {
-        times_s: data.times_s.clone(),
-        estimates,
-        theta,
-        assumed,
-        unidentified,
-        degenerate,
-        correlation,
-        noise,
-        rms_before: rms_of(&before),
-        rms_after: rms_of(&residual),
-        chi2_per_dof,
-        residual,
-        fitted,
-        evaluations: (evaluations_a, evaluations_b),
-        physics: problem.physics_runs(),
-        wall_s: wall.elapsed().as_secs_f64(),
-    })
+    (correlation, degenerate)
 }
 
 /// The Cramér–Rao bound of a record of `problem`'s test at `rate_hz` over the
