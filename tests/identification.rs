@@ -359,6 +359,22 @@ fn the_fitted_overlay_is_the_next_prediction() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // And `twin rehearse --overlay` plays a flight on the rig as the record taught it.
+    let flight = dir.join("flight");
+    let out = common::twin(&[
+        "rehearse",
+        "assets/flights/sample_openrocket.csv",
+        "--overlay",
+        dir.join("fitted.toml").to_str().unwrap(),
+        "--out",
+        flight.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(flight.join("report.json").exists());
     std::fs::remove_dir_all(&dir).ok();
 }
 
