@@ -492,6 +492,16 @@ pub struct SensorChannels {
     pub joints: Vec<JointChannel>,
 }
 
+/// The file's channel names, quoted, for messages.
+fn channel_names(table: &Table) -> String {
+    table
+        .channels
+        .iter()
+        .map(|c| format!("`{}`", c.0))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The channel the map names for `axis`, or the only one whose name has it as a word.
 fn find_channel<'a>(
     table: &'a Table,
@@ -499,14 +509,7 @@ fn find_channel<'a>(
     named: Option<&str>,
     file: &str,
 ) -> Result<&'a (String, Vec<f64>), RecordError> {
-    let names = || {
-        table
-            .channels
-            .iter()
-            .map(|c| format!("`{}`", c.0))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let names = || channel_names(table);
     if let Some(name) = named {
         return table.channels.iter().find(|c| c.0 == name).ok_or_else(|| {
             RecordError::new(
@@ -618,12 +621,7 @@ pub fn load(path: &Path, capture: &CaptureToml) -> Result<SensorChannels, Record
                     format!(
                         "capture.joints.{key}.channel = \"{}\": no such channel; the file has {}",
                         spec.channel,
-                        table
-                            .channels
-                            .iter()
-                            .map(|c| format!("`{}`", c.0))
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        channel_names(&table)
                     ),
                 )
             })?;
