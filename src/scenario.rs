@@ -233,13 +233,12 @@ impl Scenario {
             overlay_into(&mut merged, table);
             label = format!("{label} with overlay {}", overlay.display());
         }
-        let raw: ScenarioToml =
-            merged
-                .try_into()
-                .map_err(|e: toml::de::Error| ScenarioError::Toml {
-                    path: label.clone(),
-                    message: crate::config::toml_error(None, &e),
-                })?;
+        // Parsed from the merged tables' text, so that an error names the key.
+        let text = toml::to_string(&merged).unwrap_or_default();
+        let raw: ScenarioToml = toml::from_str(&text).map_err(|e| ScenarioError::Toml {
+            path: label.clone(),
+            message: merged_error(&text, &e),
+        })?;
         Self::from_raw(raw, &path.display().to_string(), &label)
     }
 
@@ -318,6 +317,26 @@ impl Scenario {
             controller,
             simulation,
         })
+    }
+}
+
+/// A TOML error in the merged text of a scenario and its overlays: the dotted key it
+/// is at (the merged text's lines mean nothing to the user), then toml's message.
+fn merged_error(text: &str, e: &toml::de::Error) -> String {
+    let message = crate::config::toml_error(None, e);
+    let Some(span) = e.span() else {
+        return message;
+    };
+    let before = &text[..span.start.min(text.len())];
+    let line = text.lines().nth(before.matches('\n').count()).unwrap_or("");
+    let table = before.lines().rev().find_map(|l| {
+        let l = l.trim();
+        (l.starts_with('[') && l.ends_with(']')).then(|| l.trim_matches(['[', ']']).to_string())
+    });
+    match (table, line.split_once('=')) {
+        (Some(t), Some((key, _))) => format!("{t}.{}: {message}", key.trim()),
+        (None, Some((key, _))) => format!("{}: {message}", key.trim()),
+        _ => message,
     }
 }
 

@@ -389,6 +389,10 @@ fn a_bad_overlay_is_refused_naming_it() {
         ),
         ("name = \"other\"\n", "no schema or name in an overlay"),
         (
+            "[sensor]\nposition_mm = [1.0, 2.0]\n",
+            "sensor.position_mm: invalid length 2",
+        ),
+        (
             "[controller]\nactual_interval_ms = -1.0\n",
             "actual_interval_ms",
         ),

@@ -58,7 +58,14 @@ pub fn compare_cmd(
         .with_context(context)?;
 
     // 5. Learn: the overlay, and the fitted scenario it makes.
-    run.write("fitted.toml", &ident.overlay(&problem, &channels.source))?;
+    run.write(
+        "fitted.toml",
+        &ident.overlay(
+            &problem,
+            &channels.source,
+            &scenario_path.display().to_string(),
+        ),
+    )?;
     let fitted_scenario = Scenario::load_with(scenario_path, &[run.path().join("fitted.toml")])?;
     // 4. Explain: the fitted twin's budget beside what the record leaves.
     let fitted_study = study::run(model, &fitted_scenario, 10.0, study::Options::default())

@@ -953,8 +953,9 @@ impl Identification {
     /// `fitted.toml`: the fitted values as an overlay of `problem`'s scenario (the
     /// scenario's own keys: the card's interval, the servos' PD gains, the sensor's
     /// mounting, biases and scale factors), for `twin scenario --overlay` and
-    /// `twin rehearse --overlay`. `source` names the record in its header.
-    pub fn overlay(&self, problem: &Problem, source: &str) -> String {
+    /// `twin rehearse --overlay`. `source` names the record in its header, and
+    /// `scenario_path` the scenario it overlays.
+    pub fn overlay(&self, problem: &Problem, source: &str, scenario_path: &str) -> String {
         let t = &self.theta;
         let gains = problem.physics_scenario(t).simulation.gains;
         let spec = problem.sensor(t);
@@ -976,7 +977,7 @@ impl Identification {
         let frac = |v: Vector3<f64>| three(std::array::from_fn(|i| round(v[i], 6)));
         format!(
             "# fitted.toml: what the record {source} taught the twin, written by `twin compare`.\n\
-             # An overlay of the scenario {scenario}: `twin scenario {scenario} --overlay fitted.toml`.\n\
+             # An overlay of the scenario {scenario}: `twin scenario {path} --overlay fitted.toml`.\n\
              # Values the record does not determine stay as the scenario assumes them{held}.\n\
              # Each value's 1σ is in compare.json (identification.parameters).\n\
              \n\
@@ -1001,6 +1002,7 @@ impl Identification {
              bias_deg_s = {gbias}\n\
              scale_factor_error = {gscale}\n",
             scenario = problem.scenario.name,
+            path = scenario_path,
             held = if held.is_empty() {
                 String::new()
             } else {
