@@ -25,9 +25,11 @@
 //! whitened residuals in those units is split into its eigen-directions; a direction
 //! the record determines to worse than [`NOT_IDENTIFIABLE_BEYOND`] tolerances is not
 //! identifiable: it is held at the assumed values and the fit moves only in the
-//! directions the record determines, so nothing is fitted to noise. The reported σ are
-//! those of the constrained fit; a parameter that lies mostly (more than half its
-//! variance) in the held directions is reported as not identifiable.
+//! directions the record determines, so nothing is fitted to noise. A parameter with
+//! half its weight or more in the held directions is reported as not identifiable and
+//! keeps its assumed value exactly. Each parameter's σ is reported twice: with every
+//! parameter fitted together (what the record alone determines, the Cramér–Rao σ at
+//! the fit) and given the held directions at their assumed values.
 //!
 //! The same machinery, evaluated at the assumed parameters with the noise the sensor
 //! preset predicts instead of a record, is the Cramér–Rao bound of a test not yet run
@@ -514,11 +516,6 @@ fn information(d: &[[Vec<f64>; 6]], noise: &Noise) -> DMatrix<f64> {
     DMatrix::from_fn(n, n, |i, j| {
         white[i].iter().zip(&white[j]).map(|(a, b)| a * b).sum()
     })
-}
-
-/// [`information`] for a look at the spectrum (tests).
-pub fn information_of(d: &[[Vec<f64>; 6]], noise: &Noise) -> DMatrix<f64> {
-    information(d, noise)
 }
 
 /// One parameter as identified.
