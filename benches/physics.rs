@@ -1,12 +1,15 @@
-//! One physics step of the rig at dt = 1 ms with the default options, servo update
-//! included (target ≤ 50 µs), on the mixed six-axis motion. Run with
-//! `cargo bench --bench physics`.
+//! The physics twin's step at dt = 1 ms with the default options (target ≤ 25 µs,
+//! issue #12), as the twin runs it: [`SimRig::follow`] of the mixed six-axis test's
+//! card, the servo update and the plate's reading at the step's end included; and
+//! building a rig, which measures its mobility with six probe steps. Run with
+//! `cargo bench --bench physics`; MuJoCo's step on the same model, for comparison:
+//! `python3 tests/reference/mujoco/time_step.py` right after, in the same shell.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use twin::model::RigModel;
-use twin::physics::{SimOptions, SimRig};
+use twin::physics::{self, SimOptions, SimRig};
 use twin::pipeline::card::Card;
 use twin::pipeline::profile;
 use twin::pipeline::setpoints;
@@ -23,17 +26,21 @@ fn physics_benches(c: &mut Criterion) {
     let trajectory = profile::integrate(&scenario.profile, &model.geometry.home).expect("finite");
     let plan = setpoints::plan(&model, &trajectory, scenario.controller.contour_interval_s);
     let card = Card::new(&plan.setpoints, &scenario.controller);
-    let mut rig =
-        SimRig::new(&model, &model.geometry.home, SimOptions::default()).expect("assembles");
-    let mut k = 0usize;
+    let start = trajectory.samples[0].pose;
+    let mut rig = SimRig::new(&model, &start, SimOptions::default()).expect("assembles");
+    rig.settle(&card, physics::SETTLE_S).expect("settles");
     c.bench_function("physics_step_1ms_mixed6", |b| {
         b.iter(|| {
-            // Cycle through the first 9 s of the motion.
-            let t = (k % 9000) as f64 * 1e-3;
-            k += 1;
-            rig.step(black_box(&card.setpoint(t)), &[0.0; 6])
-                .expect("finite")
+            // The test again from its start each time the card ends: it starts and
+            // ends at rest at home.
+            if rig.time_s >= card.duration_s() {
+                rig.time_s = 0.0;
+            }
+            rig.follow(black_box(&card)).expect("finite")
         })
+    });
+    c.bench_function("physics_rig_new", |b| {
+        b.iter(|| SimRig::new(&model, black_box(&start), SimOptions::default()).expect("assembles"))
     });
 }
 

@@ -8,12 +8,11 @@
 //! channel's signal, and with no delay of its own beyond [`DELAY_TOLERANCE_S`]: a twin
 //! whose subject is a timing error (the card's 0.12 ms a point) must not add one.
 //!
-//! At the default 1 ms step the encoders, the plate's pose and the gyros do; the
-//! accelerometer does not yet (issue #12 asks 0.3 %): it is a difference of the
-//! multibody's velocities over the step, extrapolated to the step's end, and keeps a
-//! step-to-step jitter that only a shorter step removes. It is held to what it reaches
-//! now, [`ACCELEROMETER_AT_1_MS_OF_SIGNAL`], and a quarter of the step brings every
-//! channel within the target ([`the_twin_converges_to_the_reference_as_its_step_shrinks`]).
+//! At the default 1 ms step every channel does (measured: encoders and pose within
+//! 0.03 % and 0.01 ms, the accelerometer 0.05–0.10 % and 0.015 ms, the gyros 0.05 %),
+//! better than MuJoCo's own Euler at that step, and a shorter step converges on the
+//! reference ([`the_twin_converges_to_the_reference_as_its_step_shrinks`]). Before
+//! issue #12 the twin read 0.75–2.1 ms late and 0.75–3.6 % off.
 
 use std::path::Path;
 
@@ -29,14 +28,17 @@ use twin::scenario::Scenario;
 const ACCURACY_OF_SIGNAL: f64 = 0.003;
 /// Largest delay against the reference (s) fitted to any channel (issue #12: 0.05 ms).
 const DELAY_TOLERANCE_S: f64 = 0.05e-3;
-/// What the accelerometer reaches at the default 1 ms step, as a fraction of its
-/// signal: not yet [`ACCURACY_OF_SIGNAL`] (measured 0.42, 0.83, 0.58 % on ax, ay, az;
-/// 2.1–3.6 % before the physics read the plate at the step's end).
-const ACCELEROMETER_AT_1_MS_OF_SIGNAL: f64 = 0.01;
-/// ... and its delay (s): it leads by 0.07–0.16 ms (it lagged 1.7–2.1 ms).
-const ACCELEROMETER_DELAY_AT_1_MS_S: f64 = 0.2e-3;
-/// The channels of the accelerometer in [`CHANNELS`].
-const ACCELEROMETER: std::ops::Range<usize> = 12..15;
+/// At a quarter of the default step, the largest RMS difference from the reference,
+/// as a fraction of the channel's signal: the step's error is second order, so a
+/// quarter of the step leaves a sixteenth of it (measured at most 0.03 %).
+const ACCURACY_AT_QUARTER_STEP_OF_SIGNAL: f64 = ACCURACY_OF_SIGNAL / 10.0;
+/// Largest numerical share of `twin scenario --convergence` on the mixed test, as a
+/// fraction of each axis's signal. It is more than the engine's [`ACCURACY_OF_SIGNAL`]:
+/// the sensor's first-order hold ramps the command's start, where the velocity
+/// feed-forward jumps at t = 0, over the first step, which a quarter step does over a
+/// quarter (measured 0.19 / 0.39 / 0.28 % on ax, ay, az; 0.05–0.08 % after the first
+/// 40 ms).
+const NUMERICAL_SHARE_OF_SIGNAL: f64 = 0.005;
 /// The reference's step (s) between rows.
 const ROW_S: f64 = 1e-3;
 
@@ -170,22 +172,14 @@ fn the_default_twin_matches_the_converged_reference_without_delay() {
     let report = table("twin (defaults) vs MuJoCo RK4 0.05 ms", &result);
     eprintln!("{report}");
     for (c, (fraction, delay)) in result.iter().enumerate() {
-        let (accuracy, delay_tolerance) = if ACCELEROMETER.contains(&c) {
-            (
-                ACCELEROMETER_AT_1_MS_OF_SIGNAL,
-                ACCELEROMETER_DELAY_AT_1_MS_S,
-            )
-        } else {
-            (ACCURACY_OF_SIGNAL, DELAY_TOLERANCE_S)
-        };
         assert!(
-            *fraction <= accuracy,
+            *fraction <= ACCURACY_OF_SIGNAL,
             "{}: {:.3} % of the signal off the reference\n{report}",
             CHANNELS[c],
             100.0 * fraction
         );
         assert!(
-            delay.abs() <= delay_tolerance,
+            delay.abs() <= DELAY_TOLERANCE_S,
             "{}: {:.4} ms behind the reference\n{report}",
             CHANNELS[c],
             delay * 1e3
@@ -194,10 +188,9 @@ fn the_default_twin_matches_the_converged_reference_without_delay() {
 }
 
 #[test]
-fn the_default_twins_gyros_beat_mujocos_own_euler_at_the_same_step() {
-    // MuJoCo's Euler reads the rates half a step late (0.49 % of the signal); the twin
-    // reads them at the step's end. (Its encoders and accelerometer do not beat
-    // Euler's at one substep: see the table.)
+fn the_default_twin_beats_mujocos_own_euler_at_the_same_step() {
+    // MuJoCo's Euler reads the rates half a step late (0.49 % of the signal) and its
+    // accelerometer 0.27–0.42 % off; the twin reads every channel at the step's end.
     let want = reference("mixed6_reference.csv");
     let twin = compare(&twin_record(|o| o), &want);
     let euler = compare(&reference("mixed6_mujoco_euler_1ms.csv"), &want);
@@ -207,7 +200,7 @@ fn the_default_twins_gyros_beat_mujocos_own_euler_at_the_same_step() {
         table("MuJoCo Euler 1 ms", &euler)
     );
     eprintln!("{report}");
-    for c in 15..18 {
+    for c in 0..CHANNELS.len() {
         assert!(
             twin[c].0 < euler[c].0,
             "{}: twin {:.3} % vs Euler {:.3} %\n{report}",
@@ -220,8 +213,7 @@ fn the_default_twins_gyros_beat_mujocos_own_euler_at_the_same_step() {
 
 #[test]
 fn the_twin_converges_to_the_reference_as_its_step_shrinks() {
-    // A quarter of the default step: every channel, the accelerometer included, within
-    // the target, and no delay.
+    // A quarter of the default step: every channel within a tenth of the target.
     let want = reference("mixed6_reference.csv");
     let fine = compare(
         &twin_record(|o| SimOptions {
@@ -234,7 +226,7 @@ fn the_twin_converges_to_the_reference_as_its_step_shrinks() {
     eprintln!("{report}");
     for (c, (fraction, delay)) in fine.iter().enumerate() {
         assert!(
-            *fraction <= ACCURACY_OF_SIGNAL && delay.abs() <= DELAY_TOLERANCE_S,
+            *fraction <= ACCURACY_AT_QUARTER_STEP_OF_SIGNAL && delay.abs() <= DELAY_TOLERANCE_S,
             "{}: {:.4} % off, {:.4} ms behind\n{report}",
             CHANNELS[c],
             100.0 * fraction,
@@ -246,7 +238,8 @@ fn the_twin_converges_to_the_reference_as_its_step_shrinks() {
 #[test]
 fn the_study_reports_the_engines_own_error() {
     // `twin scenario --convergence`: the record's change at a quarter of the step is
-    // the engine's share, and it is as small as the reference says it is.
+    // the twin's numerical share, the engine's and the sensor filter's discretisation
+    // together, and it is small beside the signal.
     let model = RigModel::load(root().join("models/sp100d.urdf")).unwrap();
     let scenario = Scenario::load(root().join("scenarios/mixed6.toml")).unwrap();
     let options = twin::study::Options {
@@ -258,13 +251,8 @@ fn the_study_reports_the_engines_own_error() {
     let numerical = study.numerical_rms.expect("asked for");
     for (c, (value, axis)) in numerical.iter().zip(&study.axes).enumerate() {
         let signal = axis.rms_thesis;
-        let bound = if c < 3 {
-            ACCELEROMETER_AT_1_MS_OF_SIGNAL
-        } else {
-            ACCURACY_OF_SIGNAL
-        };
         assert!(
-            *value > 0.0 && *value <= bound * signal,
+            *value > 0.0 && *value <= NUMERICAL_SHARE_OF_SIGNAL * signal,
             "{}: {value:.3e} against a signal of {signal:.3e}",
             twin::study::AXES[c],
         );

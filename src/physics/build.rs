@@ -19,9 +19,35 @@ fn x_to(axis: &Vector3<f64>) -> UnitQuaternion<f64> {
     })
 }
 
+/// Constraint iterations of the steps that measure the rig's mobility: their
+/// closures' solver starts cold, where the running rig's carries its impulses on.
+const PROBE_ITERATIONS: usize = 100;
+
 impl SimRig {
-    /// Builds the rig from `model`, assembled at `start` (every closure satisfied).
+    /// Builds the rig from `model`, assembled at `start` (every closure satisfied), and
+    /// measures its plate's response to each actuator there on a copy
+    /// ([`SimRig::probe_mobility`]).
     pub fn new(
+        model: &RigModel,
+        start: &PlatePose,
+        options: SimOptions,
+    ) -> Result<Self, PhysicsError> {
+        let probe = SimOptions {
+            gravity_m_s2: 0.0,
+            solver_iterations: 1,
+            constraint_iterations: PROBE_ITERATIONS,
+            project_closures: false,
+            ..options
+        };
+        let mobility = Self::assembled(model, start, probe)?.probe_mobility()?;
+        Ok(Self {
+            mobility,
+            ..Self::assembled(model, start, options)?
+        })
+    }
+
+    /// The rig from `model`, assembled at `start`, its mobility not yet measured.
+    fn assembled(
         model: &RigModel,
         start: &PlatePose,
         options: SimOptions,
@@ -75,8 +101,9 @@ impl SimRig {
             open_legs,
             home_length_m: kinematics::inverse(g, &g.home).leg_length_m,
             joint_names: model.joints.iter().map(|j| j.name.clone()).collect(),
-            last_mean_accel: None,
-            settled_with: None,
+            mobility: nalgebra::Matrix6::zeros(),
+            last_residual: None,
+            last_start_velocity: None,
             time_s: 0.0,
         };
         rig.assemble(model, &q, start, &joint_handles, ball_handle);

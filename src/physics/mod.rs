@@ -19,7 +19,7 @@
 mod build;
 mod options;
 
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, Matrix6, Vector3, Vector6};
 use rapier3d_f64::glamx::DVec3;
 use rapier3d_f64::prelude::*;
 
@@ -27,7 +27,7 @@ pub use options::{SimOptions, SimulationToml};
 
 use crate::model::RigModel;
 use crate::model::kinematics::{self, Pose as PlatePose};
-use crate::pipeline::card::{Card, ServoGains};
+use crate::pipeline::card::Card;
 use crate::units::{pose_to_na, to_na};
 
 /// Physics steps this process has taken, every rig together: what a progress bar
@@ -132,6 +132,16 @@ pub struct PlateMotion {
 }
 
 impl PlateMotion {
+    /// The plate held still in this pose: no velocity, no acceleration.
+    pub fn at_rest(&self) -> Self {
+        Self {
+            com_accel_m_s2: Vector3::zeros(),
+            angvel_rad_s: Vector3::zeros(),
+            ang_accel_rad_s2: Vector3::zeros(),
+            ..*self
+        }
+    }
+
     /// Acceleration of the plate point `p_plate` (plate frame, m), world axes:
     /// a_P = a_C + α × r + ω × (ω × r), r from the centre of mass to P.
     pub fn accel_at(&self, p_plate: &Vector3<f64>) -> Vector3<f64> {
@@ -142,15 +152,21 @@ impl PlateMotion {
     }
 }
 
+/// The servo law's inputs: a set-point, its rate and a feed-forward effort per
+/// actuator (m or rad, per s, N or N·m).
+#[derive(Clone, Copy, Debug)]
+struct Law {
+    setpoint: [f64; 6],
+    rate: [f64; 6],
+    feedforward: [f64; 6],
+}
+
 /// What drives the actuators for one step.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 enum Drive<'a> {
-    /// The servos follow a set-point.
-    Servo {
-        setpoint: &'a [f64; 6],
-        setpoint_velocity: &'a [f64; 6],
-        feedforward: &'a [f64; 6],
-    },
+    /// The servos follow the law: `step` is its mean over the step's impulse (see
+    /// [`SimRig::follow`]), `end` its value at the step's end.
+    Servo { step: &'a Law, end: &'a Law },
     /// The actuators apply these efforts.
     Effort(&'a [f64; 6]),
 }
@@ -175,11 +191,16 @@ pub struct SimRig {
     home_length_m: [f64; 3],
     /// The model's joint names, for messages.
     joint_names: Vec<String>,
-    /// The plate's mean linear and angular acceleration over the last step (world
-    /// axes), for extrapolating the next step's end.
-    last_mean_accel: Option<(Vector3<f64>, Vector3<f64>)>,
-    /// The feed-forward effort the rig settled with, until the first step after it.
-    settled_with: Option<[f64; 6]>,
+    /// The plate's response to the actuators: column c is the centre of mass's
+    /// acceleration and the angular acceleration (world axes) per unit effort of
+    /// actuator c, at the start pose ([`SimRig::new`] measures it).
+    mobility: Matrix6<f64>,
+    /// The last step's plate acceleration that the actuators' efforts do not explain
+    /// (gravity's and the motion's own), for carrying it to the next step's end.
+    last_residual: Option<Vector6<f64>>,
+    /// The actuated joints' velocities at the last step's start, for the rate of
+    /// their acceleration.
+    last_start_velocity: Option<[f64; 6]>,
     /// Simulated time (s).
     pub time_s: f64,
 }
@@ -279,60 +300,80 @@ impl SimRig {
         (position, velocity)
     }
 
-    /// One step: the servos drive toward `setpoint` (with `setpoint_velocity` as
-    /// feed-forward), then rapier steps.
+    /// One step: the servos drive toward `setpoint`, held over the step (with
+    /// `setpoint_velocity` as feed-forward), then rapier steps.
     ///
-    /// Each servo is a PD law f = Kp (q_sp − q) + Kd (q̇_sp − q̇), made implicit with
-    /// rapier's multibody joint spring (stiffness Kp, rest q_sp, backward Euler) and
-    /// joint damping (Kd), plus the explicit feed-forward force Kd q̇_sp; so a stiff servo
-    /// on a light link stays stable. The force it applied is then known exactly:
-    /// f = Kp (q_sp − q⁺) + Kd (q̇_sp − q̇⁺) at the end of the step. When the law would
-    /// exceed the URDF effort, the servo instead applies the effort limit explicitly;
-    /// past the velocity limit it stops pushing further. Both are counted.
+    /// Each servo is a PD law f = Kp (q_sp − q) + Kd (q̇_sp − q̇) with the joint's
+    /// state at each substep's start, on rapier's multibody joint spring (stiffness Kp)
+    /// and joint damping (Kd), the damping Crank–Nicolson ([`SimRig::set_servo`]), plus
+    /// the explicit feed-forward force Kd q̇_sp. When the law would exceed the URDF
+    /// effort, the servo instead applies the effort limit explicitly; past the velocity
+    /// limit it stops pushing further. Both are counted. The effort reported is the
+    /// law's at the step's end.
     pub fn step(
         &mut self,
         setpoint: &[f64; 6],
         setpoint_velocity: &[f64; 6],
     ) -> Result<StepReport, PhysicsError> {
-        self.advance(Drive::Servo {
-            setpoint,
-            setpoint_velocity,
-            feedforward: &[0.0; 6],
+        let law = Law {
+            setpoint: *setpoint,
+            rate: *setpoint_velocity,
+            feedforward: [0.0; 6],
+        };
+        self.counted(Drive::Servo {
+            step: &law,
+            end: &law,
         })
     }
 
-    /// One step following `card` from the rig's time: [`SimRig::step`] toward the
-    /// card's set-point at [`SimRig::servo_lead_s`] into the step, with its rate at the
-    /// step's middle as the feed-forward, and the feed-forward efforts: the
-    /// acceleration's, Ka q̈_sp, and the card's loaded ones ([`Card::feedforward`]),
-    /// both at the step's middle. The implicit spring and damping act at the end of
-    /// each of rapier's substeps; the feed-forward forces are explicit, constant over
-    /// the step, so their impulse is the continuous law's when taken at the middle.
+    /// One step following `card` from the rig's time t: [`SimRig::step`] toward the
+    /// card's set-point, with its rate as the feed-forward, and the feed-forward
+    /// efforts: the acceleration's, Ka q̈_sp, and the card's loaded ones
+    /// ([`Card::feedforward`]).
+    ///
+    /// Each is what the continuous law delivers over the step's impulse. rapier's
+    /// substeps of h = dt / S are symplectic Euler: positions are those of the
+    /// substeps' ends, and a velocity is the mean over the substep that ended, that of
+    /// h/2 before its end. So a substep's impulse moves the velocity from h/2 before
+    /// its start to h/2 after it, the step's from t − h/2 to t + dt − h/2, and the
+    /// step's impulse is the law's over that window W.
+    /// - The set-point is the card's mean over W ([`Card::mean`]). A point value is
+    ///   off at first order wherever the curve bends within W, as the Catmull–Rom's
+    ///   end segments do (their q̈ swings from 2 to −1 times the profile's), and W
+    ///   holds the test's start at t = 0 for a part only: a step that took the
+    ///   velocity feed-forward from t = 0 for the whole step gave the plate 3 µm of
+    ///   transient.
+    /// - The rate is its mean over W, the chord.
+    /// - The feed-forward efforts are the mean of Ka q̈_sp over W (from the rates at
+    ///   its ends) and the loaded effort at W's middle.
+    ///
+    /// The law at the step's end (the set-point, its left-limit rate and acceleration)
+    /// is what the plate's acceleration there is read with
+    /// ([`SimRig::plate_motion_since`]).
     pub fn follow(&mut self, card: &Card) -> Result<StepReport, PhysicsError> {
-        let setpoint = card.setpoint(self.time_s + self.servo_lead_s());
-        let middle = self.time_s + 0.5 * self.options.dt_s;
-        let (_, velocity, acceleration) = card.setpoint_velocity_acceleration(middle);
-        let loaded = card.feedforward(middle);
-        let feedforward = std::array::from_fn(|c| {
-            let (ka, _) = self.feedforward_gain(c);
-            ka * acceleration[c] + loaded[c]
-        });
-        // The acceleration's extrapolation carries the last step's trend on. A test
-        // starts from rest with the command's acceleration stepping at t = 0; the PD
-        // force is continuous there and the trend holds, but a feed-forward of that
-        // acceleration steps with it, and carried across the step the trend would read
-        // it double for one step.
-        if self
-            .settled_with
-            .take()
-            .is_some_and(|held| held != feedforward)
-        {
-            self.last_mean_accel = None;
-        }
-        self.advance(Drive::Servo {
-            setpoint: &setpoint,
-            setpoint_velocity: &velocity,
-            feedforward: &feedforward,
+        let (t, dt) = (self.time_s, self.options.dt_s);
+        let h = dt / self.options.solver_iterations as f64;
+        let (from, to) = (t - 0.5 * h, t + dt - 0.5 * h);
+        let [at_from, at_to] = [from, to].map(|t| card.setpoint(t));
+        let [rate_from, rate_to] = [from, to].map(|t| card.rate(t));
+        let ka = |c: usize| self.feedforward_gain(c).0;
+        let loaded = card.feedforward(0.5 * (from + to));
+        let step = Law {
+            setpoint: card.mean(from, to),
+            rate: std::array::from_fn(|c| (at_to[c] - at_from[c]) / dt),
+            feedforward: std::array::from_fn(|c| {
+                ka(c) * (rate_to[c] - rate_from[c]) / dt + loaded[c]
+            }),
+        };
+        let (acceleration, loaded) = (card.acceleration(t + dt), card.feedforward(t + dt));
+        let end = Law {
+            setpoint: card.setpoint(t + dt),
+            rate: card.rate(t + dt),
+            feedforward: std::array::from_fn(|c| ka(c) * acceleration[c] + loaded[c]),
+        };
+        self.counted(Drive::Servo {
+            step: &step,
+            end: &end,
         })
     }
 
@@ -346,36 +387,23 @@ impl SimRig {
         }
     }
 
-    /// When in a step the servos' set-point acts (s after its start). rapier applies
-    /// the implicit spring and damping at the end of each of its S substeps of
-    /// h = dt/S, t + h, t + 2h, …, t + dt, with one set-point for them all; the
-    /// set-point of their mean time, t + (S + 1) h / 2, leaves an error that is linear
-    /// in time about it and averages out over the step. A set-point taken at the step's
-    /// start instead delays the servos, and the plate, by (S + 1) h / 2.
-    pub fn servo_lead_s(&self) -> f64 {
-        let substeps = self.options.solver_iterations as f64;
-        self.options.dt_s * (substeps + 1.0) / (2.0 * substeps)
-    }
-
     /// One step with the six actuators applying `effort` (N, N·m) directly, servos off;
     /// efforts past the URDF limit are clamped and counted.
     pub fn step_with_efforts(&mut self, effort: &[f64; 6]) -> Result<StepReport, PhysicsError> {
-        self.advance(Drive::Effort(effort))
+        self.counted(Drive::Effort(effort))
     }
 
-    fn advance(&mut self, drive_mode: Drive) -> Result<StepReport, PhysicsError> {
+    /// One step as `drive` says, counted in [`steps_taken`].
+    fn counted(&mut self, drive: Drive) -> Result<StepReport, PhysicsError> {
         STEPS_TAKEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let (setpoint, setpoint_velocity, feedforward) = match drive_mode {
-            Drive::Servo {
-                setpoint,
-                setpoint_velocity,
-                feedforward,
-            } => (*setpoint, *setpoint_velocity, *feedforward),
-            Drive::Effort(_) => ([0.0; 6], [0.0; 6], [0.0; 6]),
-        };
-        let gains = self.options.gains;
+        self.advance(drive)
+    }
+
+    fn advance(&mut self, drive: Drive) -> Result<StepReport, PhysicsError> {
         let dt = self.options.dt_s;
+        let h = dt / self.options.solver_iterations as f64;
         let before = self.plate_velocity();
+        let start: [(f64, f64); 6] = std::array::from_fn(|c| self.encoder(&self.actuators[c]));
         let mut report = StepReport {
             position: [0.0; 6],
             velocity: [0.0; 6],
@@ -389,43 +417,40 @@ impl SimRig {
             rb.reset_forces(false);
             rb.reset_torques(false);
         }
-        // Per actuator: Some(explicit effort) when the implicit law is off this step.
+        // Per actuator: Some(explicit effort) when the law is off this step.
         let mut explicit = [None; 6];
-        for c in 0..self.actuators.len() {
+        for (c, &(q, v)) in start.iter().enumerate() {
             let a = self.actuators[c];
-            let (q, v) = self.encoder(&a);
-            let (kp, kd) = self.gains_of(&a, &gains);
+            let (kp, kd) = self.gains_of(&a);
+            let law = match drive {
+                Drive::Servo { step, .. } => *step,
+                Drive::Effort(effort) => {
+                    report.effort_saturated[c] = effort[c].abs() > a.effort;
+                    explicit[c] = Some(effort[c].clamp(-a.effort, a.effort));
+                    Law {
+                        setpoint: [0.0; 6],
+                        rate: [0.0; 6],
+                        feedforward: [0.0; 6],
+                    }
+                }
+            };
             let predicted =
-                kp * (setpoint[c] - q - dt * v) + kd * (setpoint_velocity[c] - v) + feedforward[c];
-            let mut drive = None;
-            if let Drive::Effort(effort) = drive_mode {
-                report.effort_saturated[c] = effort[c].abs() > a.effort;
-                drive = Some(effort[c].clamp(-a.effort, a.effort));
+                kp * (law.setpoint[c] - q - dt * v) + kd * (law.rate[c] - v) + law.feedforward[c];
+            if explicit[c].is_some() {
             } else if v.abs() > a.velocity_limit && predicted * v > 0.0 {
                 report.velocity_saturated[c] = true;
-                drive = Some(0.0);
+                explicit[c] = Some(0.0);
             } else if predicted.abs() > a.effort {
                 report.effort_saturated[c] = true;
-                drive = Some(predicted.signum() * a.effort);
+                explicit[c] = Some(predicted.signum() * a.effort);
             }
-            explicit[c] = drive;
-            let axis_index = if a.prismatic { 0 } else { 3 };
-            let (mb, link) = self
-                .world
-                .multibody_joints
-                .get_mut(a.multibody_joint)
-                .expect("actuator joint");
-            let dof = mb.link(link).expect("link").assembly_id();
-            let (k, d) = if drive.is_some() {
+            let (k, d) = if explicit[c].is_some() {
                 (0.0, 0.0)
             } else {
                 (kp, kd)
             };
-            mb.damping_mut()[dof] = d;
-            if let Some(l) = mb.link_mut(link) {
-                l.joint.set_spring(axis_index, k, setpoint[c]);
-            }
-            let force = drive.unwrap_or(kd * setpoint_velocity[c] + feedforward[c]);
+            self.set_servo(&a, k, d, law.setpoint[c] + h * v);
+            let force = explicit[c].unwrap_or(kd * law.rate[c] + law.feedforward[c]);
             self.apply_joint_force(&a, force);
         }
         self.world.step();
@@ -433,18 +458,90 @@ impl SimRig {
         if self.options.project_closures {
             self.project_closures();
         }
-        for c in 0..self.actuators.len() {
-            let a = self.actuators[c];
-            let (q, v) = self.encoder(&a);
-            let (kp, kd) = self.gains_of(&a, &gains);
-            report.position[c] = q;
-            report.velocity[c] = v;
-            report.effort[c] = explicit[c].unwrap_or(
-                kp * (setpoint[c] - q) + kd * (setpoint_velocity[c] - v) + feedforward[c],
-            );
+        let (mean_force, end_force) = self.efforts(&drive, &start, &explicit, &report);
+        self.last_start_velocity = Some(start.map(|(_, v)| v));
+        for (c, a) in self.actuators.iter().enumerate() {
+            (report.position[c], report.velocity[c]) = self.encoder(a);
         }
+        report.effort = end_force;
         report.closure_gap_m = self.closure_gaps();
-        report.plate = self.plate_motion_since(before);
+        report.plate = self.plate_motion_since(before, &mean_force, &end_force);
+        self.check_finite(&report)?;
+        Ok(report)
+    }
+
+    /// rapier makes a joint's spring and damping backward Euler: over a substep of h it
+    /// pulls with −Kp (q + h v⁺ − r) − Kd v⁺, v⁺ the substep's new velocity, which is
+    /// that of h/2 after the substep's start (see [`SimRig::follow`]). The law's
+    /// impulse over the substep's window is −Kp (q − r) − Kd (v + v⁺)/2, with the state
+    /// at that start. So of the diagonal that rapier adds for the implicit parts,
+    /// h Kd + h² Kp, half the first and none of the second is kept, by a negative
+    /// armature: the damping is then Crank–Nicolson and the spring explicit (ωh ≈ 0.3
+    /// on the lightest link alone). `rest` carries the explicit h v of the spring's
+    /// h v⁺.
+    fn set_servo(&mut self, a: &Actuator, kp: f64, kd: f64, rest: f64) {
+        let h = self.options.dt_s / self.options.solver_iterations as f64;
+        let axis = if a.prismatic { 0 } else { 3 };
+        let (mb, link) = self
+            .world
+            .multibody_joints
+            .get_mut(a.multibody_joint)
+            .expect("actuator joint");
+        let dof = mb.link(link).expect("link").assembly_id();
+        mb.damping_mut()[dof] = kd;
+        mb.armature_mut()[dof] = -(0.5 * h * kd + h * h * kp);
+        if let Some(l) = mb.link_mut(link) {
+            l.joint.set_spring(axis, kp, rest);
+        }
+    }
+
+    /// Each actuator's effort over the step's impulse and at its end (N, N·m): the
+    /// explicit effort where the law was off, else the law with the joint's state at
+    /// the impulse's instant (the substeps' mean start, h/2 before the step's middle;
+    /// its rate the mean of the velocities before and after) and at the step's end
+    /// (the rate carried on by h/2 with the joint's acceleration, taken at its mean
+    /// time over that half substep from the last two steps').
+    fn efforts(
+        &self,
+        drive: &Drive,
+        start: &[(f64, f64); 6],
+        explicit: &[Option<f64>; 6],
+        report: &StepReport,
+    ) -> ([f64; 6], [f64; 6]) {
+        let dt = self.options.dt_s;
+        let h = dt / self.options.solver_iterations as f64;
+        let (mut mean, mut end) = ([0.0; 6], [0.0; 6]);
+        for (c, a) in self.actuators.iter().enumerate() {
+            let ((q0, v0), (q1, v1)) = (start[c], self.encoder(a));
+            // The joint's mean acceleration over the step's impulse, at its instant,
+            // and its rate from the last step's.
+            let acceleration = (v1 - v0) / dt;
+            let jerk = self
+                .last_start_velocity
+                .map_or(0.0, |v| (acceleration - (v0 - v[c]) / dt) / dt);
+            let v_end = v1 + 0.5 * h * (acceleration + jerk * (0.5 * dt + 0.25 * h));
+            let (kp, kd) = self.gains_of(a);
+            let law = |law: &Law, q: f64, v: f64| {
+                kp * (law.setpoint[c] - q) + kd * (law.rate[c] - v) + law.feedforward[c]
+            };
+            (mean[c], end[c]) = match drive {
+                Drive::Effort(_) => (explicit[c].unwrap_or(0.0), explicit[c].unwrap_or(0.0)),
+                Drive::Servo { step, end } => {
+                    let at_end = if report.velocity_saturated[c] {
+                        0.0
+                    } else {
+                        law(end, q1, v_end).clamp(-a.effort, a.effort)
+                    };
+                    let q = 0.5 * (q0 + q1) - 0.5 * h * (q1 - q0) / dt;
+                    (explicit[c].unwrap_or(law(step, q, 0.5 * (v0 + v1))), at_end)
+                }
+            };
+        }
+        (mean, end)
+    }
+
+    /// A non-finite encoder, effort or plate pose is refused, naming it.
+    fn check_finite(&self, report: &StepReport) -> Result<(), PhysicsError> {
         for (c, a) in self.actuators.iter().enumerate() {
             for (what, value) in [
                 ("encoder position", report.position[c]),
@@ -466,31 +563,69 @@ impl SimRig {
                 quantity: format!("plate pose component {k}"),
             });
         }
-        Ok(report)
+        Ok(())
     }
 
     /// The plate's motion at the end of the step that started with velocities
-    /// `before`. rapier's substeps are symplectic Euler: a velocity it reports is the
-    /// mean over the substep that ended, that of h/2 before its end. So the step's mean
-    /// acceleration, from two such velocities, is that of dt/2 + h/2 before the step's
-    /// end, and the end's is extrapolated from the last two means (second order); the
-    /// angular velocity is carried on by h/2 with it.
-    fn plate_motion_since(&mut self, before: (Vector3<f64>, Vector3<f64>)) -> PlateMotion {
+    /// `before`, the actuators' efforts `mean` over its impulse and `end` at its end.
+    ///
+    /// rapier's velocities over the step give the plate's mean acceleration over the
+    /// impulse, that of the instant h/2 before the step's middle. The part of it the
+    /// efforts explain, [`SimRig::mobility`] times them, changes at the end's instant
+    /// as the efforts do, corners and jumps included (the card's end, a saturation);
+    /// the rest (gravity's and the motion's own) is smooth and carried on from the last
+    /// two steps by dt/2 + h/2. The angular velocity is carried on by h/2 with it.
+    fn plate_motion_since(
+        &mut self,
+        before: (Vector3<f64>, Vector3<f64>),
+        mean: &[f64; 6],
+        end: &[f64; 6],
+    ) -> PlateMotion {
         let dt = self.options.dt_s;
-        let after = self.plate_velocity();
         let h = dt / self.options.solver_iterations as f64;
-        let mean = ((after.0 - before.0) / dt, (after.1 - before.1) / dt);
-        let ahead = (0.5 * dt + 0.5 * h) / dt;
-        let (linear, angular) = match self.last_mean_accel {
-            Some((l, a)) => (mean.0 + ahead * (mean.0 - l), mean.1 + ahead * (mean.1 - a)),
-            None => mean,
+        let after = self.plate_velocity();
+        let change = |k: usize| {
+            if k < 3 {
+                (after.0[k] - before.0[k]) / dt
+            } else {
+                (after.1[k - 3] - before.1[k - 3]) / dt
+            }
         };
-        self.last_mean_accel = Some(mean);
+        let residual = Vector6::from_fn(|k, _| change(k)) - self.mobility * Vector6::from(*mean);
+        let trend = self
+            .last_residual
+            .map_or(Vector6::zeros(), |r| residual - r);
+        self.last_residual = Some(residual);
+        let accel =
+            self.mobility * Vector6::from(*end) + residual + (0.5 * dt + 0.5 * h) / dt * trend;
+        let angular = Vector3::new(accel[3], accel[4], accel[5]);
         PlateMotion {
-            com_accel_m_s2: linear,
+            com_accel_m_s2: Vector3::new(accel[0], accel[1], accel[2]),
             ang_accel_rad_s2: angular,
             ..self.plate_motion(after.1 + 0.5 * h * angular)
         }
+    }
+
+    /// The plate's response to a unit effort of each actuator from rest, with no
+    /// gravity (see [`SimRig::mobility`]): one step per actuator on this rig, which it
+    /// leaves moving. The closures' solver starts cold here, so it is given
+    /// [`PROBE_ITERATIONS`].
+    fn probe_mobility(&mut self) -> Result<Matrix6<f64>, PhysicsError> {
+        let dt = self.options.dt_s;
+        let mut mobility = Matrix6::zeros();
+        for c in 0..6 {
+            let before = self.plate_velocity();
+            let mut effort = [0.0; 6];
+            effort[c] = 1.0;
+            self.advance(Drive::Effort(&effort))?;
+            let after = self.plate_velocity();
+            let change = (after.0 - before.0, after.1 - before.1);
+            for k in 0..3 {
+                mobility[(k, c)] = change.0[k] / dt;
+                mobility[(k + 3, c)] = change.1[k] / dt;
+            }
+        }
+        Ok(mobility)
     }
 
     /// Post-step projection onto the closure constraints (see
@@ -531,20 +666,23 @@ impl SimRig {
     /// servos, as a test begins.
     pub fn settle(&mut self, card: &Card, duration_s: f64) -> Result<(), PhysicsError> {
         let steps = (duration_s / self.options.dt_s).round() as usize;
-        let (setpoint, feedforward) = (card.setpoint(0.0), card.holding());
+        let law = Law {
+            setpoint: card.setpoint(0.0),
+            rate: [0.0; 6],
+            feedforward: card.holding(),
+        };
         for _ in 0..steps {
-            self.advance(Drive::Servo {
-                setpoint: &setpoint,
-                setpoint_velocity: &[0.0; 6],
-                feedforward: &feedforward,
+            self.counted(Drive::Servo {
+                step: &law,
+                end: &law,
             })?;
         }
         self.time_s = 0.0;
-        self.settled_with = Some(feedforward);
         Ok(())
     }
 
-    fn gains_of(&self, a: &Actuator, gains: &ServoGains) -> (f64, f64) {
+    fn gains_of(&self, a: &Actuator) -> (f64, f64) {
+        let gains = &self.options.gains;
         if a.prismatic {
             (gains.prismatic_kp_n_m, gains.prismatic_kd_n_s_m)
         } else {

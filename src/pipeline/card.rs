@@ -340,22 +340,52 @@ impl Card {
         self.points.saturating_sub(1) as f64 * self.actual_interval_s
     }
 
-    /// The set-point at `t_s`, its rate and its acceleration, by central differences of
-    /// the card's output (moved inside the played span at its ends): what the servos
-    /// follow, with feed-forward.
-    pub fn setpoint_velocity_acceleration(&self, t_s: f64) -> ([f64; 6], [f64; 6], [f64; 6]) {
+    /// The set-point's rate as the card reaches `t_s` (m/s, rad/s), its left limit
+    /// where the curve has a corner: zero until the first point, as the card held it.
+    /// A one-sided second-order difference of the card's output.
+    pub fn rate(&self, t_s: f64) -> [f64; 6] {
         const DIFF_S: f64 = 1e-5;
-        let centre = t_s.max(DIFF_S);
-        let (ahead, here, behind) = (
-            self.setpoint(centre + DIFF_S),
-            self.setpoint(centre),
-            self.setpoint(centre - DIFF_S),
-        );
-        (
-            self.setpoint(t_s),
-            std::array::from_fn(|c| (ahead[c] - behind[c]) / (2.0 * DIFF_S)),
-            std::array::from_fn(|c| (ahead[c] - 2.0 * here[c] + behind[c]) / (DIFF_S * DIFF_S)),
-        )
+        let [a, b, c] = [0.0, 1.0, 2.0].map(|k| self.setpoint(t_s - k * DIFF_S));
+        std::array::from_fn(|i| (3.0 * a[i] - 4.0 * b[i] + c[i]) / (2.0 * DIFF_S))
+    }
+
+    /// The set-point's acceleration as the card reaches `t_s` (m/s², rad/s²), its left
+    /// limit: a one-sided second difference.
+    pub fn acceleration(&self, t_s: f64) -> [f64; 6] {
+        const DIFF_S: f64 = 1e-4;
+        let [a, b, c] = [0.0, 1.0, 2.0].map(|k| self.setpoint(t_s - k * DIFF_S));
+        std::array::from_fn(|i| (a[i] - 2.0 * b[i] + c[i]) / (DIFF_S * DIFF_S))
+    }
+
+    /// The set-point's mean over [`from_s`, `to_s`]: exactly where the card holds a
+    /// point (before the first, after the last), by Simpson's rule over the part between
+    /// (exact for a cubic segment). The curve has corners where the holds meet it, so
+    /// the parts are taken apart.
+    pub fn mean(&self, from_s: f64, to_s: f64) -> [f64; 6] {
+        let span = to_s - from_s;
+        if span <= 0.0 {
+            return self.setpoint(from_s);
+        }
+        let (start, end) = (from_s.max(0.0), to_s.min(self.duration_s()));
+        let mut sum = [0.0; 6];
+        let mut add = |weight: f64, value: [f64; 6]| {
+            for (s, v) in sum.iter_mut().zip(value) {
+                *s += weight * v;
+            }
+        };
+        if start > from_s {
+            add(start.min(to_s) - from_s, self.setpoint(0.0));
+        }
+        if end < to_s {
+            add(to_s - end.max(from_s), self.last);
+        }
+        if end > start {
+            let [a, m, b] = [start, 0.5 * (start + end), end].map(|t| self.setpoint(t));
+            add((end - start) / 6.0, a);
+            add(4.0 * (end - start) / 6.0, m);
+            add((end - start) / 6.0, b);
+        }
+        sum.map(|s| s / span)
     }
 
     /// The set-point the card outputs at `t_s` (changes from home: m, m, m, rad, rad, rad).

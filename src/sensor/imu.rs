@@ -580,6 +580,50 @@ impl ImuState {
             started: false,
         }
     }
+
+    /// The sensor as it has sat on the plate at rest through the rig's settle, reading
+    /// `specific_force` and `rate` (sensor axes, SI): its filters settled there and its
+    /// filtered noise at its stationary spread for steps of `dt_s`. A record started so
+    /// begins from where the sensor was before the move, whatever its step; started at
+    /// its first step's reading instead, it would begin from wherever the move took
+    /// the sensor in that step.
+    pub fn settle(
+        &mut self,
+        spec: &ImuSpec,
+        specific_force: &Vector3<f64>,
+        rate: &Vector3<f64>,
+        dt_s: f64,
+    ) {
+        for (k, (triad, input)) in [(&spec.accel, specific_force), (&spec.gyro, rate)]
+            .into_iter()
+            .enumerate()
+        {
+            let signal = triad.signal(input, &self.walk[k]);
+            let e = (-dt_s / triad.time_constant_s()).exp();
+            let sigma = triad.noise_density * (0.5 / dt_s).sqrt();
+            let noise = Vector3::from_fn(|_, _| sigma * normal(&mut self.rng));
+            self.filter[k] = signal;
+            self.input[k] = signal;
+            self.noise[k] = noise * ((1.0 - e) / (1.0 + e)).sqrt();
+        }
+        self.started = true;
+    }
+}
+
+impl TriadSpec {
+    /// What the triad's element puts out for `input` with its bias walk at `walk`:
+    /// scale factor and cross-axis, then the bias (steps 2 and 3 of the module doc).
+    fn signal(&self, input: &Vector3<f64>, walk: &Vector3<f64>) -> Vector3<f64> {
+        (Matrix3::identity() + Matrix3::from_diagonal(&self.scale_factor_error) + self.cross_axis)
+            * input
+            + self.bias
+            + walk
+    }
+
+    /// The time constant of the bandwidth's pole (s).
+    fn time_constant_s(&self) -> f64 {
+        1.0 / (2.0 * std::f64::consts::PI * self.bandwidth_hz)
+    }
 }
 
 /// What the DAQ recorded at one sample.
@@ -609,10 +653,6 @@ pub fn sample(
         .into_iter()
         .enumerate()
     {
-        let distorted = (Matrix3::identity()
-            + Matrix3::from_diagonal(&triad.scale_factor_error)
-            + triad.cross_axis)
-            * input;
         let decay = (-dt_s / triad.bias_correlation_time_s).exp();
         let kick = triad.bias_instability * (1.0 - decay * decay).sqrt();
         let rng = &mut state.rng;
@@ -620,8 +660,8 @@ pub fn sample(
         state.walk[k] = walk;
         let sigma = triad.noise_density * (0.5 / dt_s).sqrt();
         let noise = Vector3::from_fn(|_, _| sigma * normal(&mut state.rng));
-        let signal = distorted + triad.bias + walk;
-        let tau = 1.0 / (2.0 * std::f64::consts::PI * triad.bandwidth_hz);
+        let signal = triad.signal(input, &walk);
+        let tau = triad.time_constant_s();
         let e = (-dt_s / tau).exp();
         if !state.started {
             state.filter[k] = signal;

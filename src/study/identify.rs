@@ -358,6 +358,11 @@ impl<'a> Problem<'a> {
         let dt = self.scenario.simulation.dt_s;
         let gravity = Vector3::new(0.0, 0.0, self.scenario.simulation.gravity_m_s2);
         let mut state = ImuState::new(&spec, 0);
+        // As the record's sensor: at rest on the plate before the first step.
+        if let Some(first) = motion.first() {
+            let (f, w) = spec.sensed(&first.at_rest(), &gravity);
+            state.settle(&spec, &f, &w, dt);
+        }
         let steps: Vec<[f64; 6]> = motion
             .iter()
             .map(|plate| {

@@ -495,11 +495,12 @@ pub fn expected_record(
 }
 
 /// The full physics of the commanded motion at the mounted sensor `spec` ([`expected`]'s
-/// second half; with `static_gravity` as there) at uniformly spaced `times`, through the
+/// second half; with `static_gravity` as there) at `times` (from t = 0 on), through the
 /// sensor's known one-pole bandwidth: discretised exactly for an input linear between
 /// the times (a first-order hold, y⁺ = E y + (1 − c) x⁺ + (c − E) x with E = e^{−Δt/τ},
-/// c = τ (1 − E)/Δt), started settled at the first time, as the virtual sensor's filter
-/// starts. The command is held after `duration_s`.
+/// c = τ (1 − E)/Δt). Before t = 0 the plate rests at the start pose, and the filter
+/// starts there, as the virtual sensor's does; the command starts at t = 0 with its
+/// first value, and is held after `duration_s`.
 fn filtered_expectation(
     spec: &ImuSpec,
     trajectory: &Trajectory,
@@ -508,39 +509,48 @@ fn filtered_expectation(
     static_gravity: Option<&Vector3<f64>>,
     times: &[f64],
 ) -> Vec<[f64; 6]> {
-    let dt = match times {
-        [a, b, ..] => b - a,
-        _ => 0.0,
-    };
-    let pole = [&spec.accel, &spec.gyro].map(|t| {
-        let tau = 1.0 / (2.0 * PI * t.bandwidth_hz);
-        let e = (-dt / tau).exp();
-        (
-            e,
-            if tau > 0.0 && dt > 0.0 {
-                tau * (1.0 - e) / dt
-            } else {
-                0.0
-            },
-        )
-    });
-    let mut y = [0.0; 6];
-    let mut x_prev = [0.0; 6];
+    let taus = [&spec.accel, &spec.gyro].map(|t| 1.0 / (2.0 * PI * t.bandwidth_hz));
+    let reading = |t: f64| expected(spec, trajectory, t.min(duration_s), gravity, static_gravity).1;
+    let mut y = rest_reading(spec, trajectory, gravity, static_gravity);
+    let (mut x_prev, mut t_prev) = (reading(0.0), 0.0);
     let mut out = Vec::with_capacity(times.len());
-    for (k, &t) in times.iter().enumerate() {
-        let (_, x) = expected(spec, trajectory, t.min(duration_s), gravity, static_gravity);
-        for c in 0..6 {
-            let (e, cc) = pole[c / 3];
-            y[c] = if k == 0 {
-                x[c]
-            } else {
-                e * y[c] + (1.0 - cc) * x[c] + (cc - e) * x_prev[c]
-            };
+    for &t in times {
+        let span = t - t_prev;
+        if span > 0.0 {
+            let x = reading(t);
+            for c in 0..6 {
+                let tau = taus[c / 3];
+                let e = (-span / tau).exp();
+                let cc = if tau > 0.0 {
+                    tau * (1.0 - e) / span
+                } else {
+                    0.0
+                };
+                y[c] = e * y[c] + (1.0 - cc) * x[c] + (cc - e) * x_prev[c];
+            }
+            (x_prev, t_prev) = (x, t);
         }
-        x_prev = x;
         out.push(y);
     }
     out
+}
+
+/// What the sensor `spec` reads on the plate at rest at the command's start pose:
+/// gravity alone (or `static_gravity`, as [`expected`] takes it), no rate.
+fn rest_reading(
+    spec: &ImuSpec,
+    trajectory: &Trajectory,
+    gravity: &Vector3<f64>,
+    static_gravity: Option<&Vector3<f64>>,
+) -> [f64; 6] {
+    let (pose, _, _) = command_at(trajectory, 0.0);
+    let mount = spec.plate_from_sensor.rotation.to_rotation_matrix();
+    let world_from_sensor: Rotation3<f64> = pose.rotation() * mount;
+    let a = match static_gravity {
+        None => world_from_sensor.transpose() * -gravity,
+        Some(up) => *up,
+    };
+    [a.x, a.y, a.z, 0.0, 0.0, 0.0]
 }
 
 /// Least-squares a cos ωt + b sin ωt + c over samples (t, y); returns the amplitude and
@@ -748,14 +758,21 @@ fn record(
     let DaqClock { dt, every, phase } = clock;
     let mut state = ImuState::new(spec, seed);
     let mut out = Vec::with_capacity(motion.len() / every + 1);
+    let sensed = |plate: &PlateMotion| match static_gravity {
+        None => spec.sensed(plate, gravity),
+        Some(up) => {
+            let (a, w) = spec.sensed(plate, &Vector3::zeros());
+            (a + up, w)
+        }
+    };
+    // Before the first step the sensor sat on the plate at rest, the first step's
+    // attitude to within its turn in one step.
+    if let Some(first) = motion.first() {
+        let (f, w) = sensed(&first.at_rest());
+        state.settle(spec, &f, &w, dt);
+    }
     for (k, plate) in motion.iter().enumerate() {
-        let (f, w) = match static_gravity {
-            None => spec.sensed(plate, gravity),
-            Some(up) => {
-                let (a, w) = spec.sensed(plate, &Vector3::zeros());
-                (a + up, w)
-            }
-        };
+        let (f, w) = sensed(plate);
         let sample = imu::sample(spec, &mut state, &f, &w, dt);
         if k % every == phase {
             out.push(sample);
