@@ -251,7 +251,13 @@ impl SimRig {
         let mb = joints
             .get_multibody(link.multibody)
             .expect("the plate's multibody");
-        let v = mb.body_jacobian(link.id) * mb.generalized_velocity();
+        let mut v = Vector6::zeros();
+        v.gemv(
+            1.0,
+            mb.body_jacobian(link.id),
+            &mb.generalized_velocity(),
+            0.0,
+        );
         (
             Vector3::new(v[0], v[1], v[2]),
             Vector3::new(v[3], v[4], v[5]),
@@ -337,7 +343,7 @@ impl SimRig {
     /// h/2 before its end. So a substep's impulse moves the velocity from h/2 before
     /// its start to h/2 after it, the step's from t − h/2 to t + dt − h/2, and the
     /// step's impulse is the law's over that window W.
-    /// - The set-point is the card's mean over W ([`Card::mean`]). A point value is
+    /// - The set-point is the card's mean over W ([`Card::over`]). A point value is
     ///   off at first order wherever the curve bends within W, as the Catmull–Rom's
     ///   end segments do (their q̈ swings from 2 to −1 times the profile's), and W
     ///   holds the test's start at t = 0 for a part only: a step that took the
@@ -354,22 +360,32 @@ impl SimRig {
         let (t, dt) = (self.time_s, self.options.dt_s);
         let h = dt / self.options.solver_iterations as f64;
         let (from, to) = (t - 0.5 * h, t + dt - 0.5 * h);
-        let [at_from, at_to] = [from, to].map(|t| card.setpoint(t));
-        let [rate_from, rate_to] = [from, to].map(|t| card.rate(t));
-        let ka = |c: usize| self.feedforward_gain(c).0;
-        let loaded = card.feedforward(0.5 * (from + to));
-        let step = Law {
-            setpoint: card.mean(from, to),
-            rate: std::array::from_fn(|c| (at_to[c] - at_from[c]) / dt),
-            feedforward: std::array::from_fn(|c| {
-                ka(c) * (rate_to[c] - rate_from[c]) / dt + loaded[c]
-            }),
+        let ka: [f64; 6] = std::array::from_fn(|c| self.feedforward_gain(c).0);
+        let (mean, chord) = card.over(from, to);
+        let (reached, rate) = card.reached(t + dt);
+        // The set-point's mean acceleration over W and at the end, for Ka only.
+        let (over_w, at_end) = if ka.iter().any(|&k| k != 0.0) {
+            let [rate_from, rate_to] = [from, to].map(|t| card.reached(t).1);
+            (
+                std::array::from_fn(|c| (rate_to[c] - rate_from[c]) / dt),
+                card.acceleration(t + dt),
+            )
+        } else {
+            ([0.0; 6], [0.0; 6])
         };
-        let (acceleration, loaded) = (card.acceleration(t + dt), card.feedforward(t + dt));
+        let loaded = [
+            card.feedforward(0.5 * (from + to)),
+            card.feedforward(t + dt),
+        ];
+        let step = Law {
+            setpoint: mean,
+            rate: chord,
+            feedforward: std::array::from_fn(|c| ka[c] * over_w[c] + loaded[0][c]),
+        };
         let end = Law {
-            setpoint: card.setpoint(t + dt),
-            rate: card.rate(t + dt),
-            feedforward: std::array::from_fn(|c| ka(c) * acceleration[c] + loaded[c]),
+            setpoint: reached,
+            rate,
+            feedforward: std::array::from_fn(|c| ka[c] * at_end[c] + loaded[1][c]),
         };
         self.counted(Drive::Servo {
             step: &step,

@@ -230,6 +230,8 @@ pub struct Card {
     pub actual_interval_s: f64,
     /// Number of points.
     pub points: usize,
+    /// The first point, held before the table starts.
+    first: [f64; 6],
     /// The last point, held after the table ends.
     last: [f64; 6],
     /// Feed-forward effort per point (N, N·m), linear between points; empty for none.
@@ -258,6 +260,7 @@ impl Card {
         };
         let last = table.points.last().copied().unwrap_or([0.0; 6]);
         Self {
+            first: table.points.first().copied().unwrap_or([0.0; 6]),
             curve,
             actual_interval_s: dt,
             points: n,
@@ -340,13 +343,14 @@ impl Card {
         self.points.saturating_sub(1) as f64 * self.actual_interval_s
     }
 
-    /// The set-point's rate as the card reaches `t_s` (m/s, rad/s), its left limit
-    /// where the curve has a corner: zero until the first point, as the card held it.
-    /// A one-sided second-order difference of the card's output.
-    pub fn rate(&self, t_s: f64) -> [f64; 6] {
-        const DIFF_S: f64 = 1e-5;
-        let [a, b, c] = [0.0, 1.0, 2.0].map(|k| self.setpoint(t_s - k * DIFF_S));
-        std::array::from_fn(|i| (3.0 * a[i] - 4.0 * b[i] + c[i]) / (2.0 * DIFF_S))
+    /// The set-point as the card reaches `t_s` and its rate then (m/s, rad/s), the
+    /// left limit where the curve has a corner: zero until the first point, as the card
+    /// held it. The rate is a backward difference over 0.1 µs of the card's output, off
+    /// by 0.05 µs of its acceleration (1e-7 m/s at 2 m/s²).
+    pub fn reached(&self, t_s: f64) -> ([f64; 6], [f64; 6]) {
+        const DIFF_S: f64 = 1e-7;
+        let (a, b) = (self.setpoint(t_s), self.setpoint(t_s - DIFF_S));
+        (a, std::array::from_fn(|i| (a[i] - b[i]) / DIFF_S))
     }
 
     /// The set-point's acceleration as the card reaches `t_s` (m/s², rad/s²), its left
@@ -357,35 +361,44 @@ impl Card {
         std::array::from_fn(|i| (a[i] - 2.0 * b[i] + c[i]) / (DIFF_S * DIFF_S))
     }
 
-    /// The set-point's mean over [`from_s`, `to_s`]: exactly where the card holds a
-    /// point (before the first, after the last), by Simpson's rule over the part between
-    /// (exact for a cubic segment). The curve has corners where the holds meet it, so
-    /// the parts are taken apart.
-    pub fn mean(&self, from_s: f64, to_s: f64) -> [f64; 6] {
+    /// The set-point's mean over [`from_s`, `to_s`] and its mean rate there, the chord:
+    /// exactly where the card holds a point (before the first, after the last), by
+    /// Simpson's rule over the part between (exact for a cubic segment). The curve has
+    /// corners where the holds meet it, so the parts are taken apart.
+    pub fn over(&self, from_s: f64, to_s: f64) -> ([f64; 6], [f64; 6]) {
         let span = to_s - from_s;
         if span <= 0.0 {
-            return self.setpoint(from_s);
+            return (self.setpoint(from_s), [0.0; 6]);
         }
         let (start, end) = (from_s.max(0.0), to_s.min(self.duration_s()));
         let mut sum = [0.0; 6];
-        let mut add = |weight: f64, value: [f64; 6]| {
+        let mut add = |weight: f64, value: &[f64; 6]| {
             for (s, v) in sum.iter_mut().zip(value) {
                 *s += weight * v;
             }
         };
         if start > from_s {
-            add(start.min(to_s) - from_s, self.setpoint(0.0));
+            add(start.min(to_s) - from_s, &self.first);
         }
         if end < to_s {
-            add(to_s - end.max(from_s), self.last);
+            add(to_s - end.max(from_s), &self.last);
         }
-        if end > start {
+        let (at_from, at_to) = if end > start {
             let [a, m, b] = [start, 0.5 * (start + end), end].map(|t| self.setpoint(t));
-            add((end - start) / 6.0, a);
-            add(4.0 * (end - start) / 6.0, m);
-            add((end - start) / 6.0, b);
-        }
-        sum.map(|s| s / span)
+            add((end - start) / 6.0, &a);
+            add(4.0 * (end - start) / 6.0, &m);
+            add((end - start) / 6.0, &b);
+            (
+                if start > from_s { self.first } else { a },
+                if end < to_s { self.last } else { b },
+            )
+        } else {
+            (self.setpoint(from_s), self.setpoint(to_s))
+        };
+        (
+            sum.map(|s| s / span),
+            std::array::from_fn(|c| (at_to[c] - at_from[c]) / span),
+        )
     }
 
     /// The set-point the card outputs at `t_s` (changes from home: m, m, m, rad, rad, rad).
