@@ -26,7 +26,7 @@ const PROBE_ITERATIONS: usize = 100;
 impl SimRig {
     /// Builds the rig from `model`, assembled at `start` (every closure satisfied), and
     /// measures its plate's response to each actuator there on a copy
-    /// ([`SimRig::probe_mobility`]).
+    /// (`SimRig::probe_mobility`).
     pub fn new(
         model: &RigModel,
         start: &PlatePose,

@@ -121,11 +121,12 @@ pub struct StepReport {
 pub struct PlateMotion {
     /// Centre of mass, world frame (m).
     pub com_m: Vector3<f64>,
-    /// Linear acceleration of the centre of mass over the step, (v⁺ − v)/dt, world axes (m/s²).
+    /// Linear acceleration of the centre of mass at the step's end, world axes (m/s²)
+    /// (`SimRig::plate_motion_since`).
     pub com_accel_m_s2: Vector3<f64>,
     /// Angular velocity at the end of the step, world axes (rad/s).
     pub angvel_rad_s: Vector3<f64>,
-    /// Angular acceleration over the step, (ω⁺ − ω)/dt, world axes (rad/s²).
+    /// Angular acceleration at the step's end, world axes (rad/s²).
     pub ang_accel_rad_s2: Vector3<f64>,
     /// `world_from_plate` at the end of the step.
     pub world_from_plate: Isometry3<f64>,
@@ -311,7 +312,7 @@ impl SimRig {
     ///
     /// Each servo is a PD law f = Kp (q_sp − q) + Kd (q̇_sp − q̇) with the joint's
     /// state at each substep's start, on rapier's multibody joint spring (stiffness Kp)
-    /// and joint damping (Kd), the damping Crank–Nicolson ([`SimRig::set_servo`]), plus
+    /// and joint damping (Kd), the damping Crank–Nicolson (`SimRig::set_servo`), plus
     /// the explicit feed-forward force Kd q̇_sp. When the law would exceed the URDF
     /// effort, the servo instead applies the effort limit explicitly; past the velocity
     /// limit it stops pushing further. Both are counted. The effort reported is the
@@ -355,7 +356,7 @@ impl SimRig {
     ///
     /// The law at the step's end (the set-point, its left-limit rate and acceleration)
     /// is what the plate's acceleration there is read with
-    /// ([`SimRig::plate_motion_since`]).
+    /// (`SimRig::plate_motion_since`).
     pub fn follow(&mut self, card: &Card) -> Result<StepReport, PhysicsError> {
         let (t, dt) = (self.time_s, self.options.dt_s);
         let h = dt / self.options.solver_iterations as f64;

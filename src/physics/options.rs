@@ -16,10 +16,9 @@ pub struct SimOptions {
     /// rapier solver iterations, i.e. substeps, per step (default 1). Each costs about
     /// 20 µs (the multibodies' dynamics are rebuilt per substep). Against a converged
     /// MuJoCo reference of the mixed six-axis test (`tests/physics_reference.rs`), one
-    /// substep puts the encoders and the plate within 0.12 % of their signal and the
-    /// gyros within 0.06 %, with no delay; two halve the encoders' error (0.06 %) but
-    /// not the gyros' (0.10–0.16 %), and neither brings the accelerometer, which a
-    /// shorter step does, below 0.26–0.83 %.
+    /// substep puts the encoders and the plate within 0.03 % of their signal, the gyros
+    /// within 0.05 % and the accelerometer within 0.1 %, with no delay beyond 0.015 ms;
+    /// the error is second order in the step.
     pub solver_iterations: usize,
     /// Constraint (PGS) iterations inside each substep (default 4). Cheap; they close
     /// the loops: with 2 substeps the mixed run's largest gap is 1.03 µm with 1

@@ -12,13 +12,15 @@
 //! 4. white noise of one-sided density N: σ = N √(1/(2 dt)) per step;
 //! 5. the bandwidth: one RC pole at f_c (time constant τ = 1/(2π f_c)), discretised
 //!    exactly for the input the physics step gives, with E = e^{−dt/τ}:
-//!    - both inputs are the values at the step's end (the physics extrapolates the
+//!    - both inputs are the values at the step's end (the physics reads the
 //!      acceleration there, [`crate::physics::PlateMotion`]), linear over the step, so
 //!      a first-order hold: y⁺ = E y + (1 − c) x⁺ + (c − E) x, with
 //!      c = τ (1 − E)/dt, the same discretisation as the expectation `twin expected`
 //!      writes (a zero-order hold would lead the signal by half a step, shortening
 //!      the pole's 3.2 ms delay by 0.5 ms);
 //!    - the white noise of step 4 is held over the step: a zero-order hold for both;
+//!    - the filter starts where the sensor sat at rest before the move
+//!      ([`ImuState::settle`]);
 //! 6. range saturation, then the analog output V = V₀ + k x, clamped to the supply;
 //! 7. the DAQ: 16-bit over ±10 V, rounded to the nearest code and clamped;
 //! 8. converted back to physical units with the nominal sensitivity.
