@@ -361,7 +361,7 @@ impl SimRig {
         let (t, dt) = (self.time_s, self.options.dt_s);
         let h = dt / self.options.solver_iterations as f64;
         let (from, to) = (t - 0.5 * h, t + dt - 0.5 * h);
-        let ka: [f64; 6] = std::array::from_fn(|c| self.feedforward_gain(c).0);
+        let ka: [f64; 6] = std::array::from_fn(|c| self.feedforward_gain(c));
         let (mean, chord) = card.over(from, to);
         let (reached, rate) = card.reached(t + dt);
         // The set-point's mean acceleration over W and at the end, for Ka only.
@@ -394,13 +394,13 @@ impl SimRig {
         })
     }
 
-    /// The acceleration feed-forward gain of actuator `c` and whether it is prismatic.
-    fn feedforward_gain(&self, c: usize) -> (f64, bool) {
+    /// The acceleration feed-forward gain of actuator `c`.
+    fn feedforward_gain(&self, c: usize) -> f64 {
         let g = &self.options.gains;
         if self.actuators[c].prismatic {
-            (g.prismatic_ka_n_s2_m, true)
+            g.prismatic_ka_n_s2_m
         } else {
-            (g.revolute_ka_nm_s2_rad, false)
+            g.revolute_ka_nm_s2_rad
         }
     }
 
@@ -475,11 +475,11 @@ impl SimRig {
         if self.options.project_closures {
             self.project_closures();
         }
-        let (mean_force, end_force) = self.efforts(&drive, &start, &explicit, &report);
-        self.last_start_velocity = Some(start.map(|(_, v)| v));
         for (c, a) in self.actuators.iter().enumerate() {
             (report.position[c], report.velocity[c]) = self.encoder(a);
         }
+        let (mean_force, end_force) = self.efforts(&drive, &start, &explicit, &report);
+        self.last_start_velocity = Some(start.map(|(_, v)| v));
         report.effort = end_force;
         report.closure_gap_m = self.closure_gaps();
         report.plate = self.plate_motion_since(before, &mean_force, &end_force);
@@ -512,7 +512,8 @@ impl SimRig {
         }
     }
 
-    /// Each actuator's effort over the step's impulse and at its end (N, N·m): the
+    /// Each actuator's effort over the step's impulse and at its end (N, N·m), from its
+    /// encoder at the step's `start` and in `report` at its end: the
     /// explicit effort where the law was off, else the law with the joint's state at
     /// the impulse's instant (the substeps' mean start, h/2 before the step's middle;
     /// its rate the mean of the velocities before and after) and at the step's end
@@ -529,7 +530,7 @@ impl SimRig {
         let h = dt / self.options.solver_iterations as f64;
         let (mut mean, mut end) = ([0.0; 6], [0.0; 6]);
         for (c, a) in self.actuators.iter().enumerate() {
-            let ((q0, v0), (q1, v1)) = (start[c], self.encoder(a));
+            let ((q0, v0), (q1, v1)) = (start[c], (report.position[c], report.velocity[c]));
             // The joint's mean acceleration over the step's impulse, at its instant,
             // and its rate from the last step's.
             let acceleration = (v1 - v0) / dt;
