@@ -10,11 +10,11 @@ use std::path::Path;
 use std::process::Command;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use twin::identify::compare;
+use twin::identify::{self, Problem};
 use twin::model::RigModel;
 use twin::record::{self, CaptureToml};
 use twin::scenario::Scenario;
-use twin::study::compare;
-use twin::study::identify::{self, Problem};
 
 const RECORD: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),

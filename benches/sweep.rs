@@ -6,7 +6,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use rayon::prelude::*;
 use twin::model::RigModel;
-use twin::study::sweep::Sweep;
+use twin::sweep::Sweep;
 
 fn sweep_benches(c: &mut Criterion) {
     let model = RigModel::load(concat!(env!("CARGO_MANIFEST_DIR"), "/models/sp100d.urdf"))

@@ -13,10 +13,20 @@
 //! - [`physics`]: the physics twin, the rig as a rapier multibody with servo actuators;
 //! - [`sensor`]: the virtual AR10 IMU on the plate and its DAQ;
 //! - [`flight`]: rocket flights (OpenRocket, RocketPy, plain CSV) and the classical
-//!   washout that cues them onto the rig;
+//!   washout that cues them onto the rig; [`record`]: hardware records (CSV, LabVIEW
+//!   `.lvm`, NI `.tdms`) and the channel map that reads them;
 //! - [`scenario`]: a test scenario, composing every stage's configuration table;
-//! - [`study`]: what the twin is run for: the sensor test rehearsed and its error
-//!   budget, a flight rehearsal, the thesis regressions;
+//!
+//! Above the stages, one room per activity a user runs by name, each importing the
+//! stages and the rooms listed before it:
+//! - [`study`]: the sensor test rehearsed (`twin scenario`, `twin tune`): the run, the
+//!   expectation and the error budget;
+//! - [`identify`]: the twin meets the rig (`twin compare`, `twin design-test`): a
+//!   hardware record aligned and compared, the rig's unknowns fitted, the
+//!   identification test designed;
+//! - [`rehearse`]: a rocket flight rehearsed on the rig (`twin rehearse`);
+//! - [`sweep`]: the rig's uncertainties swept (`twin sweep`);
+//! - [`regress`]: the thesis regressions, chapter by chapter (`twin regress`);
 //! - [`output`]: the files, figures and rerun recordings of a run.
 //!
 //! The `twin` binary (`src/main.rs`, the commands in `src/cli/`) sits on top.
@@ -24,12 +34,16 @@
 
 pub mod config;
 pub mod flight;
+pub mod identify;
 pub mod model;
 pub mod output;
 pub mod physics;
 pub mod pipeline;
 pub mod record;
+pub mod regress;
+pub mod rehearse;
 pub mod scenario;
 pub mod sensor;
 pub mod study;
+pub mod sweep;
 pub mod units;

@@ -57,7 +57,8 @@ use crate::pipeline::card::{Card, Controller, ControllerToml};
 use crate::pipeline::profile::{Profile, ProfileError, ProfileToml, Trajectory};
 use crate::pipeline::setpoints::SetpointTable;
 use crate::record::CaptureToml;
-use crate::sensor::imu::{ImuError, ImuSpec, SensorError, SensorToml};
+use crate::sensor::imu::{ImuError, ImuSpec};
+use crate::sensor::preset::{SensorError, SensorToml};
 
 /// The schema version this build reads.
 pub const SCHEMA: u32 = 1;
@@ -297,7 +298,8 @@ impl Scenario {
             })?),
         };
         if let Some(spec) = &sensor {
-            check_daq_rate(spec, &simulation).map_err(|e| ScenarioError::invalid(path, e))?;
+            check_daq_rate(spec, &simulation, profile.duration_s)
+                .map_err(|e| ScenarioError::invalid(path, e))?;
         }
         let output_dir = raw
             .simulation
@@ -387,9 +389,25 @@ fn check_contour_timing(
     Ok(())
 }
 
-/// The DAQ reads the physics every k-th step: its rate must divide the physics rate.
-fn check_daq_rate(spec: &ImuSpec, simulation: &SimOptions) -> Result<(), Invalid> {
-    let steps = 1.0 / (spec.daq.sample_rate_hz * simulation.dt_s);
+/// The fewest DAQ samples a test's record is compared on.
+pub const MIN_DAQ_SAMPLES: f64 = 10.0;
+
+/// The DAQ reads the physics every k-th step: its rate must divide the physics rate,
+/// and give at least [`MIN_DAQ_SAMPLES`] over the test's `duration_s`.
+fn check_daq_rate(spec: &ImuSpec, simulation: &SimOptions, duration_s: f64) -> Result<(), Invalid> {
+    let rate = spec.daq.sample_rate_hz;
+    if rate * duration_s < MIN_DAQ_SAMPLES {
+        return Err(Invalid::new(
+            "sensor.daq.sample_rate_hz",
+            rate.to_string(),
+            format!(
+                "at least {MIN_DAQ_SAMPLES} samples over the test (profile.duration_s = {duration_s} s gives {} at this rate): at least {} Hz",
+                rate * duration_s,
+                MIN_DAQ_SAMPLES / duration_s
+            ),
+        ));
+    }
+    let steps = 1.0 / (rate * simulation.dt_s);
     if steps.round() >= 1.0 && (steps - steps.round()).abs() <= 1e-9 * steps {
         return Ok(());
     }

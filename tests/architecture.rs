@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 /// The library's parts, lowest first: a file may import its own part and those before
 /// it, never one after.
-const LAYERS: [&[&str]; 9] = [
+const LAYERS: [&[&str]; 11] = [
     &["units", "config"],
     &["model"],
     &["pipeline"],
@@ -17,12 +17,23 @@ const LAYERS: [&[&str]; 9] = [
     &["sensor"],
     &["flight", "record"],
     &["scenario"],
+    // The rooms of the activities a user runs by name (STYLE.md, habit 11): the sensor
+    // test first, the ones built on it next, the regressions over all of them.
     &["study"],
+    &["identify", "rehearse", "sweep"],
+    &["regress"],
     &["output"],
 ];
 
 /// The longest function body a reader should have to hold at once (lines).
 const MAX_FUNCTION_LINES: usize = 120;
+
+/// The longest file that is one concept (lines, STYLE.md habit 11); a longer file says
+/// why it is one piece in its opening comment, on a line starting [`ONE_PIECE`].
+const MAX_FILE_LINES: usize = 600;
+
+/// How a long file's opening comment says why it is one piece.
+const ONE_PIECE: &str = "//! One piece:";
 
 /// Every `.rs` file under `dir`.
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -97,9 +108,17 @@ fn imported_paths(code: &str, module: &[String], children: &BTreeSet<String>) ->
             out.extend(resolve(&segments));
         }
     }
-    // Paths written inline in the code.
-    for start in ["crate::", "super::"] {
-        for (i, _) in code.match_indices(start) {
+    // Paths written inline in the code: through `crate::`, `super::` or one of the
+    // file's own child modules (`lvm::parse(..)` in `record/mod.rs` is an import of
+    // `record/lvm.rs`).
+    let starts: Vec<String> = ["crate", "super"]
+        .into_iter()
+        .map(String::from)
+        .chain(children.iter().cloned())
+        .map(|s| s + "::")
+        .collect();
+    for start in &starts {
+        for (i, _) in code.match_indices(start.as_str()) {
             if code[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_' || c == ':') {
                 continue;
             }
@@ -312,4 +331,43 @@ fn no_function_is_longer_than_a_reader_can_hold() {
         "functions over {MAX_FUNCTION_LINES} lines:\n{}",
         long.join("\n")
     );
+}
+
+#[test]
+fn no_file_is_longer_than_one_concept() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    let mut long = Vec::new();
+    for file in files {
+        let text = std::fs::read_to_string(&file).unwrap();
+        let lines = text.lines().count();
+        let says_why = text
+            .lines()
+            .take_while(|l| l.starts_with("//!"))
+            .any(|l| l.starts_with(ONE_PIECE));
+        if lines > MAX_FILE_LINES && !says_why {
+            long.push(format!("{}: {lines} lines", file.display()));
+        }
+    }
+    assert!(
+        long.is_empty(),
+        "files over {MAX_FILE_LINES} lines whose opening comment does not say why they are one piece (`{ONE_PIECE}`):\n{}",
+        long.join("\n")
+    );
+}
+
+#[test]
+fn every_activity_has_its_room() {
+    // The rooms of STYLE.md habit 11, each a folder whose `mod.rs` opens by saying what
+    // it does.
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    for room in ["study", "identify", "rehearse", "sweep", "regress"] {
+        let text = std::fs::read_to_string(src.join(room).join("mod.rs"))
+            .unwrap_or_else(|e| panic!("src/{room}/mod.rs: {e}"));
+        assert!(
+            text.starts_with("//! "),
+            "src/{room}/mod.rs opens without saying what the room does"
+        );
+    }
 }

@@ -6,7 +6,7 @@
 mod common;
 
 use twin::model::calibrate::{self, Quantity, joint_change};
-use twin::study::regress::THESIS_IK_CASES;
+use twin::regress::THESIS_IK_CASES;
 
 /// models/sp100d.urdf writes the geometry to the micrometre.
 const URDF_PRECISION_M: f64 = 1e-6;

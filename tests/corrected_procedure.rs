@@ -167,16 +167,16 @@ fn the_model_feedforward_is_the_force_the_physics_needs() {
 
 #[test]
 fn regress_shows_each_fix_in_turn_and_the_last_leaves_the_sensors_own_error() {
-    let rows = twin::study::regress::corrected_mixed(
+    let rows = twin::regress::corrected_mixed(
         &common::sp100d(),
         std::path::Path::new(&common::repo_path("scenarios")),
     )
     .expect("the rows");
     // As run against eq. 6.2, then against the expectation with each fix added.
-    assert_eq!(rows.len(), 1 + twin::study::regress::CORRECTIONS.len());
+    assert_eq!(rows.len(), 1 + twin::regress::CORRECTIONS.len());
     assert!(
         rows.iter()
-            .all(|r| r.verdict != twin::study::regress::Verdict::Fail),
+            .all(|r| r.verdict != twin::regress::Verdict::Fail),
         "{rows:#?}"
     );
 }

@@ -13,7 +13,7 @@ use nalgebra::Vector6;
 use twin::model::RigModel;
 use twin::model::calibrate::joint_change;
 use twin::model::kinematics::JointState;
-use twin::study::regress::{self, Verdict};
+use twin::regress::{self, Verdict};
 
 /// Half a unit of the last printed digit of "20.95", "10.66", ...
 const HALF_UNIT_2DP: f64 = 0.005;

@@ -9,7 +9,7 @@ mod common;
 
 use twin::model::kinematics;
 use twin::physics::{SimOptions, SimRig};
-use twin::study::regress::{self, Verdict};
+use twin::regress::{self, Verdict};
 
 #[test]
 fn the_held_rig_stays_put() {

@@ -7,8 +7,8 @@
 
 mod common;
 
+use twin::regress::{self, FIG_6_1_SCENARIOS, LAG_TOLERANCE_DEG, Verdict};
 use twin::scenario::Scenario;
-use twin::study::regress::{self, FIG_6_1_SCENARIOS, LAG_TOLERANCE_DEG, Verdict};
 
 #[test]
 fn fig_6_1_lag_per_period_is_the_cards_stretch() {

@@ -12,8 +12,8 @@ use std::sync::OnceLock;
 
 use nalgebra::Vector3;
 use twin::model::kinematics::Pose;
+use twin::regress::{self, Verdict};
 use twin::scenario::Scenario;
-use twin::study::regress::{self, Verdict};
 use twin::study::{self, AXES, Source, Study};
 
 fn scenario() -> Scenario {

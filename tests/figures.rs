@@ -161,7 +161,7 @@ fn rehearsal_figures_show_the_flight_and_the_rig_each_on_its_own_scale() {
         Default::default(),
     )
     .unwrap();
-    let r = twin::study::rehearse::run(&model, flight, &base, 0.0).unwrap();
+    let r = twin::rehearse::run(&model, flight, &base, 0.0).unwrap();
     let figures = plots::rehearsal_figures(&r);
     let names: Vec<&str> = figures.iter().map(|f| f.file.as_str()).collect();
     assert_eq!(

@@ -231,8 +231,10 @@ fn bad_flight_files_name_the_file_the_line_and_the_column() {
             "f.csv:3: column `Roll rate`: `fast` is not a number",
         ),
         (
-            format!("{header}0,0,0,0,0,0,90\n0,0,0,0,0,0,90\n"),
-            "f.csv:3: column `Time`: time 0 s after 0 s; expected increasing times",
+            // A time that repeats is merged (tests/rocketpy_files.rs); one that goes back
+            // is refused.
+            format!("{header}0,0,0,0,0,0,90\n1,0,0,0,0,0,90\n0.5,0,0,0,0,0,90\n"),
+            "f.csv:4: column `Time`: time 0.5 s after 1 s; expected times that do not go back",
         ),
         (
             header.replace("(°/s),Pitch", "(deg/min),Pitch") + "0,0,0,0,0,0,90\n1,0,0,0,0,0,90\n",

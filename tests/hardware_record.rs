@@ -8,9 +8,9 @@ mod common;
 
 use std::path::Path;
 
+use twin::identify::compare;
 use twin::record::{self, CaptureToml, Format};
 use twin::scenario::Scenario;
-use twin::study::compare;
 
 fn fixture(name: &str) -> String {
     common::repo_path(&format!("tests/fixtures/records/{name}"))

@@ -162,3 +162,61 @@ fn a_toml_syntax_error_is_one_line_with_its_line_and_column() {
         "{err}"
     );
 }
+
+/// A DAQ too slow to sample the test (fewer than ten samples over it) is refused naming
+/// the key, instead of writing a record of nothing (issue #27's leftovers).
+#[test]
+fn a_daq_rate_that_gives_fewer_than_ten_samples_is_refused() {
+    let path = variant(
+        "slow-daq",
+        &[(
+            "rotation_deg = [0.0, 0.0, 0.0]",
+            "rotation_deg = [0.0, 0.0, 0.0]\ndaq = { sample_rate_hz = 0.5 }",
+        )],
+    );
+    let err = one_line_error(&twin(&["scenario", &path, "--out", &out_dir("slow-daq")]));
+    std::fs::remove_file(&path).ok();
+    assert!(
+        err.contains("sensor.daq.sample_rate_hz = 0.5")
+            && err.contains("at least 10 samples over the test (profile.duration_s = 1.89 s gives 0.945 at this rate)"),
+        "{err}"
+    );
+}
+
+/// `twin fk` of joints past their limit says which limit, not "singular".
+#[test]
+fn fk_of_joints_past_their_limit_names_the_limit() {
+    let err = one_line_error(&twin(&["fk", "--joints", "0,0,0,360,0,0"]));
+    assert!(err.contains("are unreachable"), "{err}");
+    assert!(err.contains("leg1_active"), "{err}");
+    assert!(!err.contains("singular"), "{err}");
+}
+
+/// `twin sim` of a long run says its estimate before it starts, as `twin scenario`
+/// does (the run itself is not waited for: the first line is read, then it is stopped).
+#[test]
+fn twin_sim_gives_its_estimate_before_a_long_run() {
+    use std::io::BufRead;
+    let path = variant(
+        "sim-fine",
+        &[("[sensor]", "[simulation]\ndt_ms = 0.001\n\n[sensor]")],
+    );
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_twin"))
+        .args(["sim", &path])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    std::io::BufReader::new(child.stderr.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    child.kill().ok();
+    child.wait().ok();
+    std::fs::remove_file(&path).ok();
+    assert!(
+        first.contains("profile.duration_s = 1.89 at simulation.dt_ms = 0.001: estimated"),
+        "{first}"
+    );
+}

@@ -13,10 +13,10 @@ mod common;
 
 use std::path::Path;
 
+use twin::identify::compare;
+use twin::identify::{self, COUNT, Identification, PARAMETERS, Problem};
 use twin::record::{self, CaptureToml};
 use twin::scenario::Scenario;
-use twin::study::compare;
-use twin::study::identify::{self, COUNT, Identification, PARAMETERS, Problem};
 
 fn fixture(name: &str) -> String {
     common::repo_path(&format!("tests/fixtures/records/{name}"))
@@ -239,7 +239,7 @@ fn design_test_says_before_the_run_that_its_record_will_do() {
     let model = common::sp100d();
     let out =
         std::env::temp_dir().join(format!("twin-design-{}/identify.toml", std::process::id()));
-    let d = twin::study::design::design(
+    let d = twin::identify::design::design(
         &model,
         Path::new(&common::repo_path("scenarios/mixed6.toml")),
         &out,

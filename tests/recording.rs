@@ -219,7 +219,7 @@ fn a_rehearsal_recording_shows_the_flight_the_cue_and_the_record() {
         Default::default(),
     )
     .unwrap();
-    let r = twin::study::rehearse::run(&model, flight, &base, FRAMES_PER_S).unwrap();
+    let r = twin::rehearse::run(&model, flight, &base, FRAMES_PER_S).unwrap();
     assert_eq!(r.events.len(), 1, "BURNOUT is the one event in 0.5–3.0 s");
     let path = scratch("rehearsal").join("rehearsal.rrd");
     recording::write_rehearsal(&path, &model, &r).unwrap();

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use common::{one_line_error, twin};
 use twin::output::table;
-use twin::study::sweep::{self, Sweep};
+use twin::sweep::{self, Sweep};
 
 /// A sweep file in the temporary folder over the repository's mixed test.
 fn sweep_file(name: &str, body: &str) -> PathBuf {

@@ -238,3 +238,34 @@ fn what_urdf_rs_reads_silently_or_without_a_line_is_refused_with_its_line() {
         assert!(line > 1, "{err}");
     }
 }
+
+/// A leg whose joint has the wrong type is refused naming that joint and its type, not
+/// by counting joints (issue #27's leftovers): the prismatic written as a revolute, the
+/// active revolute written as fixed.
+#[test]
+fn a_joint_of_the_wrong_type_is_refused_naming_the_joint_and_its_type() {
+    let text = sp100d_text();
+    let cases = [
+        (
+            text.replacen(
+                "<joint name=\"leg1_prismatic\" type=\"prismatic\">",
+                "<joint name=\"leg1_prismatic\" type=\"revolute\">",
+                1,
+            ),
+            "found joint `leg1_prismatic` of type Revolute",
+        ),
+        (
+            text.replacen(
+                "<joint name=\"leg1_active\" type=\"revolute\">",
+                "<joint name=\"leg1_active\" type=\"fixed\">",
+                1,
+            ),
+            "joint `leg1_active`: a child of the base",
+        ),
+    ];
+    for (text, want) in cases {
+        let err = refuse(&text);
+        assert!(err.contains(want), "got  {err}\nwant {want}");
+        assert!(err.contains("type"), "{err}");
+    }
+}

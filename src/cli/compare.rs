@@ -5,14 +5,14 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use serde_json::json;
 
+use twin::identify::compare::{self, AxisComparison};
+use twin::identify::design::{self, Design};
+use twin::identify::{self, Identification, PARAMETERS, Problem};
 use twin::model::RigModel;
 use twin::output::run_dir::RunDir;
 use twin::record::{self, AXES, CaptureToml};
 use twin::scenario::Scenario;
 use twin::study;
-use twin::study::compare::{self, AxisComparison};
-use twin::study::design::{self, Design};
-use twin::study::identify::{self, Identification, PARAMETERS, Problem};
 
 pub fn compare_cmd(
     model: &RigModel,

@@ -78,6 +78,8 @@ pub fn fk(model: &RigModel, joints_text: &str, as_json: bool) -> Result<()> {
         joints_text,
     )?);
     let target = kinematics::inverse(g, &g.home).q() + change;
+    kinematics::check_actuated(model, &target)
+        .with_context(|| format!("joints {joints_text} are unreachable"))?;
     let solution = kinematics::forward(g, &target, &g.home)
         .with_context(|| format!("joints {joints_text}"))?;
     let q = kinematics::inverse(g, &solution.pose);

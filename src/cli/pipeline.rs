@@ -117,6 +117,32 @@ pub fn export_cmd(model: &RigModel, path: &Path, out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The physics run's estimate, refused if it would not fit, and its progress on a long
+/// run, as `twin scenario` gives them.
+fn physics_progress(
+    scenario: &twin::scenario::Scenario,
+    path: &Path,
+    duration_s: f64,
+) -> Result<Option<super::Progress>> {
+    let cost = twin::study::cost::estimate(
+        scenario,
+        duration_s,
+        twin::study::Options {
+            budget: false,
+            frames_per_s: 0.0,
+            convergence: false,
+        },
+    );
+    let size = format!(
+        "{}: profile.duration_s = {} at simulation.dt_ms = {}",
+        path.display(),
+        twin::study::cost::short(scenario.profile.duration_s),
+        twin::study::cost::short(scenario.simulation.dt_s * 1e3)
+    );
+    cost.check(&size).map_err(anyhow::Error::msg)?;
+    Ok(super::Progress::start(&cost, &size))
+}
+
 pub fn sim_cmd(model: &RigModel, path: &Path) -> Result<bool> {
     let (scenario, trajectory, plan) = plan_scenario(model, path)?;
     refuse_unsafe(path, "simulate", &plan)?;
@@ -125,9 +151,11 @@ pub fn sim_cmd(model: &RigModel, path: &Path) -> Result<bool> {
     let start = trajectory.samples[0].pose;
     let mut rig = SimRig::new(model, &start, scenario.simulation)
         .with_context(|| path.display().to_string())?;
+    let progress = physics_progress(&scenario, path, card.duration_s())?;
     let wall = std::time::Instant::now();
     let run = physics::simulate(&mut rig, &card, card.duration_s());
     let elapsed = wall.elapsed();
+    drop(progress);
     let home = kinematics::inverse(g, &g.home);
     let mut fk_worst = 0.0f64;
     let mut track_sq = 0.0;

@@ -6,7 +6,7 @@ use anyhow::Result;
 
 use twin::model::RigModel;
 use twin::output::run_dir::RunDir;
-use twin::study::regress;
+use twin::regress;
 
 pub fn regress_cmd(
     model: &RigModel,

@@ -20,8 +20,11 @@ pub fn rehearse_cmd(
     plots: bool,
     rrd: Option<PathBuf>,
 ) -> Result<bool> {
-    use twin::study::rehearse;
+    use twin::rehearse;
     let flight = twin::flight::Flight::load(flight_path, rocket_axis)?;
+    if flight.repeated_times.rows_merged > 0 {
+        eprintln!("{}: {}", flight_path.display(), flight.repeated_times);
+    }
     let base_path = base_file.path;
     let base = base_file.load()?;
     if let Some(spec) = &base.sensor {

@@ -11,8 +11,8 @@ use super::{Progress, write_figures};
 use twin::model::RigModel;
 use twin::output::run_dir::RunDir;
 use twin::output::table::{self, Layout, TableWriter};
-use twin::study::sweep::{self, RunResult, Summary, Sweep};
 use twin::study::{AXES, cost};
+use twin::sweep::{self, RunResult, Summary, Sweep};
 
 /// Runs per batch: each batch runs in parallel, then goes to the table as a row group,
 /// so that memory does not grow with the number of runs.

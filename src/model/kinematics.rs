@@ -307,6 +307,31 @@ pub fn check_limits(model: &RigModel, state: &JointState) -> Result<(), Kinemati
     Ok(())
 }
 
+/// Checks the six actuated joint values `q` (leg lengths (m), then θ (rad), the order
+/// of [`JointState::q`]) against the model's limits before anything is solved from them:
+/// a target past a limit is unreachable, whatever the pose.
+pub fn check_actuated(model: &RigModel, q: &nalgebra::Vector6<f64>) -> Result<(), KinematicsError> {
+    for (i, leg) in model.legs.iter().enumerate() {
+        let change = q[i] - model.geometry.legs[i].home_length_m;
+        for (limit, value, unit) in [
+            (&leg.prismatic, change, "m"),
+            (&leg.active, q[3 + i], "rad"),
+        ] {
+            if !(limit.lower..=limit.upper).contains(&value) {
+                return Err(KinematicsError::JointLimit {
+                    leg: i + 1,
+                    joint: limit.joint.clone(),
+                    value,
+                    lower: limit.lower,
+                    upper: limit.upper,
+                    unit,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// `world_from_link` of every model link at `pose`, from the inverse kinematics'
 /// joint values (active, passive, prismatic) down each leg's chain, and the plate at
 /// `pose`. Links inside the tree leg's spherical joint are massless and are placed

@@ -144,7 +144,7 @@ pub fn json(study: &Study, scenario: &Scenario) -> Value {
 
 /// `flight.csv` of a rehearsal: at each DAQ sample, the rig time, the flight time it
 /// plays, and what the IMU in flight reads, in the rig sensor's axes (1 g on the pad).
-pub fn flight_csv(r: &crate::study::rehearse::Rehearsal) -> String {
+pub fn flight_csv(r: &crate::rehearse::Rehearsal) -> String {
     let mut out = String::from("time_s,flight_time_s");
     for (axis, unit) in AXES
         .iter()
@@ -166,7 +166,7 @@ pub fn flight_csv(r: &crate::study::rehearse::Rehearsal) -> String {
 }
 
 /// `cue.csv` of a rehearsal: per profile sample, the tilt and which cueing limit bound.
-pub fn cue_csv(r: &crate::study::rehearse::Rehearsal) -> String {
+pub fn cue_csv(r: &crate::rehearse::Rehearsal) -> String {
     let mut out = String::from(
         "time_s,flight_time_s,tilt_roll_deg,tilt_pitch_deg,force_clipped,rate_clipped,tilt_rate_limited,tilt_limited\n",
     );
@@ -187,7 +187,7 @@ pub fn cue_csv(r: &crate::study::rehearse::Rehearsal) -> String {
 }
 
 /// `report.json` of a rehearsal.
-pub fn rehearsal_json(r: &crate::study::rehearse::Rehearsal, base: &Scenario) -> Value {
+pub fn rehearsal_json(r: &crate::rehearse::Rehearsal, base: &Scenario) -> Value {
     let axes: Map<String, Value> = AXES
         .iter()
         .zip(&r.axes)
@@ -204,6 +204,12 @@ pub fn rehearsal_json(r: &crate::study::rehearse::Rehearsal, base: &Scenario) ->
             "source": r.flight.source,
             "format": format!("{:?}", r.flight.format),
             "events": r.flight.events.iter().map(|(n, t)| json!({"name": n, "time_s": t})).collect::<Vec<_>>(),
+            "repeated_times": {
+                "rows_merged": r.flight.repeated_times.rows_merged,
+                "stamps": r.flight.repeated_times.stamps,
+                "first_line": r.flight.repeated_times.first_line,
+                "kept": "the last row under each stamp",
+            },
         },
         "window": {
             "flight_start_s": start,

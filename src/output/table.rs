@@ -20,7 +20,7 @@ use parquet::basic::Compression;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 
-use crate::study::sweep::{RunResult, Sample};
+use crate::sweep::{RunResult, Sample};
 
 /// A table could not be written or read.
 #[derive(Debug, thiserror::Error)]

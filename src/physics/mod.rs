@@ -15,6 +15,13 @@
 //!   force is known, limited by the URDF effort, and reported.
 //!
 //! `rapier`'s math is glam's; conversions to nalgebra happen at this module's edge.
+//!
+//! One piece: [`SimRig`]'s step is one timing convention that every one of its methods
+//! keeps (each servo impulse acts over its substep's own window [t − h/2, t + dt − h/2],
+//! the damping is split with rapier's by a negative armature, the plate is read at the
+//! step's end from the efforts there), so the step, the servo law and the readings stay
+//! in one file where that convention is read once, as MuJoCo keeps its step in
+//! `engine_forward.c`.
 
 mod build;
 mod options;

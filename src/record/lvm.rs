@@ -9,7 +9,7 @@
 //!
 //! Without time columns, sample k of a segment is at `X0 + k · Delta_X`.
 
-use super::{RecordError, Table, number, uniform_interval};
+use super::table::{RecordError, Table, number, uniform_interval};
 
 const END: &str = "***End_of_Header***";
 

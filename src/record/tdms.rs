@@ -10,7 +10,7 @@ use tdms::TDMSFile;
 use tdms::data_type::{TDMSValue, TdmsDataType};
 use tdms::segment::Endianness;
 
-use super::{RecordError, Table};
+use super::table::{RecordError, Table};
 
 /// How to turn a file this reader refuses into one it reads.
 const CONVERT: &str = "save it as scaled double-precision waveforms (LabVIEW's TDMS File Viewer or \

@@ -2,3 +2,4 @@
 //! the sensor model read from the simulated plate motion, and the DAQ that records it).
 
 pub mod imu;
+pub mod preset;

@@ -5,7 +5,9 @@
 //! 1890 s at 1 and 0.5 ms (1890 s: 178 s and 6.3 GB). A run that would not fit in memory is refused with the estimate;
 //! a long one shows it, and its progress.
 
-use super::{MotionKind, Options, budget_variants};
+use super::budget::budget_variants;
+use super::motion::MotionKind;
+use super::results::{CONVERGENCE_REFINEMENT, Options};
 use crate::scenario::Scenario;
 
 /// Wall time of one physics step of one motion (s): the bench's 23 µs, with margin.
@@ -40,7 +42,7 @@ pub struct Cost {
     pub memory_bytes: f64,
 }
 
-/// The cost of [`super::run`] on `scenario` with its profile `duration_s` long.
+/// The cost of [`super::run::run`] on `scenario` with its profile `duration_s` long.
 pub fn estimate(scenario: &Scenario, duration_s: f64, options: Options) -> Cost {
     let dt = scenario.simulation.dt_s;
     // Each motion first settles on the card's first point.
@@ -55,7 +57,7 @@ pub fn estimate(scenario: &Scenario, duration_s: f64, options: Options) -> Cost 
     kinds.dedup();
     let physics = kinds.iter().filter(|k| !k.perfect_servo).count().max(1);
     let refined = if options.convergence {
-        super::CONVERGENCE_REFINEMENT as f64
+        CONVERGENCE_REFINEMENT as f64
     } else {
         0.0
     };

@@ -22,10 +22,10 @@
 //!    against eq. 6.2 / 6.1 as the thesis compared (the record less its own reading at
 //!    rest before the move, or the twin's static reading without one).
 
-use super::{Options, Row, StudyError, compare as compare_signals, run};
 use crate::model::RigModel;
 use crate::record::{SensorChannels, Units};
 use crate::scenario::Scenario;
+use crate::study::{Options, Row, StudyError, compare_signals, run};
 use crate::units::STANDARD_GRAVITY;
 
 /// How one axis of the record compares with a reference.
@@ -125,10 +125,10 @@ fn spec_of(scenario: &Scenario) -> Result<&crate::sensor::imu::ImuSpec, StudyErr
 pub fn record_data(
     record: &SensorChannels,
     scenario: &Scenario,
-) -> Result<super::identify::Data, StudyError> {
+) -> Result<super::Data, StudyError> {
     let values = physical(record, scenario)?;
     let n = values.first().map_or(0, Vec::len);
-    Ok(super::identify::Data {
+    Ok(super::Data {
         times_s: (0..n)
             .map(|k| record.start_s + k as f64 * record.interval_s)
             .collect(),
@@ -211,7 +211,7 @@ pub fn compare(
     let duration = scenario.profile.duration_s;
     // A channel whose prediction hardly moves (a gyro in a pure translation) weighs
     // as its noise: its residual is the noise at every offset.
-    let stated = super::identify::predicted_noise(
+    let stated = super::predicted_noise(
         spec_of(scenario)?,
         1.0 / record.interval_s,
         quiet.simulation.dt_s,
@@ -290,14 +290,14 @@ pub fn compare(
 /// steps and held at the ends.
 fn compare_joints(
     record: &SensorChannels,
-    trace: &[super::StepTrace],
+    trace: &[crate::study::StepTrace],
     inside: &[usize],
     command_time: &[f64],
 ) -> Vec<JointComparison> {
     if trace.len() < 2 {
         return Vec::new();
     }
-    let at = |t: f64, pick: &dyn Fn(&super::StepTrace) -> f64| {
+    let at = |t: f64, pick: &dyn Fn(&crate::study::StepTrace) -> f64| {
         let (first, step) = (trace[0].time_s, trace[1].time_s - trace[0].time_s);
         let x = ((t - first) / step).clamp(0.0, (trace.len() - 1) as f64);
         let k = (x.floor() as usize).min(trace.len() - 2);
@@ -328,10 +328,10 @@ fn compare_joints(
                 joint: crate::record::JOINTS[c],
                 kind: j.kind,
                 channel: j.channel.clone(),
-                rms_vs_twin: super::rms(d.iter().copied()),
+                rms_vs_twin: crate::study::rms(d.iter().copied()),
                 max_vs_twin: d.iter().fold(0.0, |m, x| m.max(x.abs())),
                 correlation: correlation(&log, &twin),
-                rms_vs_setpoint: super::rms(diff(&setpoint).into_iter()),
+                rms_vs_setpoint: crate::study::rms(diff(&setpoint).into_iter()),
             }
         })
         .collect()
@@ -433,7 +433,7 @@ pub struct AxisExplanation {
     pub residual_peak_hz: f64,
     /// Amplitude of that peak (m/s² or rad/s).
     pub residual_peak_amplitude: f64,
-    /// Per budget source ([`super::Source::key`]), its contribution with the fitted
+    /// Per budget source ([`crate::study::Source::key`]), its contribution with the fitted
     /// parameters (RMS).
     pub budget: Vec<(&'static str, f64)>,
     /// In one sentence.
@@ -446,7 +446,7 @@ pub struct AxisExplanation {
 /// stated noise `noise_rms`.
 pub fn explain(
     comparison: &Comparison,
-    fitted: &super::Budget,
+    fitted: &crate::study::Budget,
     residual: &[Vec<f64>; 6],
     noise_rms: &[f64; 6],
     rate_hz: f64,
@@ -460,9 +460,9 @@ pub fn explain(
                     format!("{v:.5} rad/s ({:.3} °/s)", v.to_degrees())
                 }
             };
-            let residual_rms = super::rms(residual[c].iter().copied());
+            let residual_rms = crate::study::rms(residual[c].iter().copied());
             let (peak_hz, peak) = spectral_peak(&residual[c], rate_hz);
-            let mut ranked: Vec<(super::Source, f64)> = super::Source::ALL
+            let mut ranked: Vec<(crate::study::Source, f64)> = crate::study::Source::ALL
                 .into_iter()
                 .zip(&fitted.contributions)
                 .map(|(s, v)| (s, v[c]))
@@ -477,7 +477,7 @@ pub fn explain(
             let formula = if c < 3 { "eq. 6.2" } else { "eq. 6.1" };
             let sentence = format!(
                 "{}: the record differs from {formula} by {} RMS, which the fitted twin puts down first to {} ({}) with {}, then {} with {}; the fitted twin follows the record to {} RMS, {rest}; what remains peaks at {peak_hz:.2} Hz with {}.",
-                super::AXES[c],
+                crate::study::AXES[c],
                 amount(comparison.vs_thesis[c].rms_error),
                 ranked[0].0.key(),
                 ranked[0].0.cause(),

@@ -9,7 +9,7 @@
 //! and z (a few cm of travel) and Euler-angle rates near 6.5, 8 and 9.5 rad/s (a few
 //! degrees of tilt). Its amplitudes start at [`ACCEL_MM_S2`] and [`RATE_DEG_S`] and
 //! shrink by [`SHRINK`] until the plan keeps every limit and clearance; its duration is
-//! the first of [`DURATIONS_S`] whose Cramér–Rao bound ([`super::identify::bound`], the
+//! the first of [`DURATIONS_S`] whose Cramér–Rao bound ([`super::bound`], the
 //! sensor preset's own noise at the scenario's DAQ rate) puts three σ of every
 //! parameter within its tolerance.
 //!
@@ -18,10 +18,10 @@
 
 use std::path::Path;
 
-use super::StudyError;
-use super::identify::{self, COUNT, PARAMETERS, Problem, Unidentified};
+use crate::identify::{self, COUNT, PARAMETERS, Problem, Unidentified};
 use crate::model::RigModel;
 use crate::scenario::Scenario;
+use crate::study::StudyError;
 
 /// Starting amplitude of each acceleration channel (mm/s²).
 pub const ACCEL_MM_S2: f64 = 1500.0;

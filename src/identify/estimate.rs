@@ -1,0 +1,162 @@
+//! The identification's answer: each parameter's estimate and σ, what the record does
+//! not determine, the degenerate pairs, and the overlay (`fitted.toml`) it writes.
+
+use nalgebra::Vector3;
+
+use super::noise::*;
+use super::parameters::*;
+use super::problem::*;
+
+/// One parameter as identified.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Estimate {
+    /// [`Parameter::key`].
+    pub key: &'static str,
+    /// Display unit.
+    pub unit: &'static str,
+    /// The scenario's assumption (display units).
+    pub assumed: f64,
+    /// The fitted value (display units); the assumed where not identifiable.
+    pub fitted: f64,
+    /// 1σ of what the record determines, every parameter fitted together (display
+    /// units): the Cramér–Rao σ at the fit, with the record's own noise.
+    pub sigma: f64,
+    /// 1σ of the fitted value given the directions held at their assumed values.
+    pub sigma_held: f64,
+    /// The tolerance a test needs (display units).
+    pub tolerance: f64,
+    /// Whether the record determines it (less than half its weight in directions
+    /// beyond [`NOT_IDENTIFIABLE_BEYOND`]); if not, `fitted` is `assumed`.
+    pub identifiable: bool,
+}
+
+/// A direction of the parameters the record does not determine.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Unidentified {
+    /// Its σ, in tolerances, had it been fitted.
+    pub sigma_tolerances: f64,
+    /// Its largest components: parameter key and weight (unit vector in tolerance
+    /// units), largest first, down to a tenth of the largest.
+    pub along: Vec<(&'static str, f64)>,
+}
+
+/// A pair of parameters the fit hardly tells apart.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Degenerate {
+    /// The two keys.
+    pub pair: (&'static str, &'static str),
+    /// Their correlation.
+    pub correlation: f64,
+}
+
+/// The result of [`identify`].
+#[derive(Clone, Debug)]
+pub struct Identification {
+    /// Per parameter, in index order.
+    pub estimates: Vec<Estimate>,
+    /// The fitted parameters (SI), the unidentifiable directions at the assumed values.
+    pub theta: [f64; COUNT],
+    /// The assumed parameters (SI).
+    pub assumed: [f64; COUNT],
+    /// Directions held at the assumed values.
+    pub unidentified: Vec<Unidentified>,
+    /// Pairs correlated beyond [`DEGENERATE_CORRELATION`].
+    pub degenerate: Vec<Degenerate>,
+    /// The correlation matrix of the parameters, every one fitted together.
+    pub correlation: Vec<Vec<f64>>,
+    /// The record's noise per channel, from the residual after the first fit.
+    pub noise: Noise,
+    /// RMS of the residual per channel before and after the fit.
+    pub rms_before: [f64; 6],
+    /// After.
+    pub rms_after: [f64; 6],
+    /// χ² of the whitened residual per degree of freedom.
+    pub chi2_per_dof: f64,
+    /// The record's times of the samples fitted: the move as the fit times it (s).
+    pub times_s: Vec<f64>,
+    /// The residual after the fit, per channel at those times.
+    pub residual: [Vec<f64>; 6],
+    /// The twin's reading after the fit.
+    pub fitted: [Vec<f64>; 6],
+    /// Levenberg–Marquardt evaluations (first fit, second fit).
+    pub evaluations: (usize, usize),
+    /// Physics runs and their summed wall time (s).
+    pub physics: (usize, f64),
+    /// Wall time of the whole identification (s).
+    pub wall_s: f64,
+}
+
+impl Identification {
+    /// `fitted.toml`: the fitted values as an overlay of `problem`'s scenario (the
+    /// scenario's own keys: the card's interval, the servos' PD gains, the sensor's
+    /// mounting, biases and scale factors), for `twin scenario --overlay` and
+    /// `twin rehearse --overlay`. `source` names the record in its header, and
+    /// `scenario_path` the scenario it overlays.
+    pub fn overlay(&self, problem: &Problem, source: &str, scenario_path: &str) -> String {
+        let t = &self.theta;
+        let gains = problem.physics_scenario(t).simulation.gains;
+        let spec = problem.sensor(t);
+        let (roll, pitch, yaw) = spec.plate_from_sensor.rotation.euler_angles();
+        let p = spec.plate_from_sensor.translation.vector * 1e3;
+        let three = |v: [f64; 3]| format!("[{}, {}, {}]", v[0], v[1], v[2]);
+        let round = |x: f64, digits: i32| {
+            let f = 10f64.powi(digits);
+            (x * f).round() / f
+        };
+        let held: Vec<&str> = self
+            .estimates
+            .iter()
+            .filter(|e| !e.identifiable)
+            .map(|e| e.key)
+            .collect();
+        let mg = |v: Vector3<f64>| three(std::array::from_fn(|i| round(v[i] * MG, 4)));
+        let dps = |v: Vector3<f64>| three(std::array::from_fn(|i| round(v[i] * DEG, 5)));
+        let frac = |v: Vector3<f64>| three(std::array::from_fn(|i| round(v[i], 6)));
+        format!(
+            "# fitted.toml: what the record {source} taught the twin, written by `twin compare`.\n\
+             # An overlay of the scenario {scenario}: `twin scenario {path} --overlay fitted.toml`.\n\
+             # Values the record does not determine stay as the scenario assumes them{held}.\n\
+             # Each value's 1σ is in compare.json (identification.parameters).\n\
+             \n\
+             [controller]\n\
+             actual_interval_ms = {interval}\n\
+             \n\
+             [controller.servo]                 # the scenario's PD gains times {scale}\n\
+             prismatic_kp_n_m = {pkp}\n\
+             prismatic_kd_n_s_m = {pkd}\n\
+             revolute_kp_nm_rad = {rkp}\n\
+             revolute_kd_nm_s_rad = {rkd}\n\
+             \n\
+             [sensor]\n\
+             position_mm = {position}\n\
+             rotation_deg = {rotation}\n\
+             \n\
+             [sensor.accelerometer]\n\
+             bias_mg = {abias}\n\
+             scale_factor_error = {ascale}\n\
+             \n\
+             [sensor.gyroscope]\n\
+             bias_deg_s = {gbias}\n\
+             scale_factor_error = {gscale}\n",
+            scenario = problem.scenario.name,
+            path = scenario_path,
+            held = if held.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", held.join(", "))
+            },
+            interval = round(t[INTERVAL] * 1e3, 6),
+            scale = round(t[SERVO_GAIN], 4),
+            pkp = round(gains.prismatic_kp_n_m, 1),
+            pkd = round(gains.prismatic_kd_n_s_m, 2),
+            rkp = round(gains.revolute_kp_nm_rad, 1),
+            rkd = round(gains.revolute_kd_nm_s_rad, 2),
+            position = three(std::array::from_fn(|i| round(p[i], 3))),
+            rotation = three([roll, pitch, yaw].map(|a| round(a * DEG, 4))),
+            abias = mg(spec.accel.bias),
+            ascale = frac(spec.accel.scale_factor_error),
+            gbias = dps(spec.gyro.bias),
+            gscale = frac(spec.gyro.scale_factor_error),
+        )
+    }
+}

@@ -1,0 +1,366 @@
+//! The fit: Levenberg–Marquardt (the `levenberg-marquardt` crate, MINPACK's `lmder`)
+//! within the directions the record determines, the split of the Fisher information
+//! into determined and held directions, the correlations and degenerate pairs, and the
+//! Cramér–Rao bound of a test not yet run ([`bound`]).
+
+use std::sync::Mutex;
+
+use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra034 as na34;
+
+use super::estimate::*;
+use super::noise::*;
+use super::parameters::*;
+use super::problem::*;
+use crate::study::StudyError;
+
+/// The least-squares problem handed to the crate: the parameters move from `origin`
+/// along `basis` (columns, tolerance units), the residual is the whitened record
+/// less the twin.
+pub(super) struct Fit<'p, 'a> {
+    pub(super) problem: &'p Problem<'a>,
+    pub(super) data: &'p Data,
+    pub(super) noise: Noise,
+    pub(super) origin: [f64; COUNT],
+    pub(super) basis: Vec<[f64; COUNT]>,
+    pub(super) z: na34::DVector<f64>,
+    pub(super) failure: Mutex<Option<StudyError>>,
+}
+
+impl Fit<'_, '_> {
+    fn theta(&self, z: &na34::DVector<f64>) -> [f64; COUNT] {
+        let mut theta = self.origin;
+        for (b, zj) in self.basis.iter().zip(z.iter()) {
+            for i in 0..COUNT {
+                theta[i] += b[i] * zj * PARAMETERS[i].tolerance_si;
+            }
+        }
+        theta
+    }
+
+    fn fail<T>(&self, r: Result<T, StudyError>) -> Option<T> {
+        r.map_err(|e| *self.failure.lock().expect("failure") = Some(e))
+            .ok()
+    }
+}
+
+impl levenberg_marquardt::LeastSquaresProblem<f64, na34::Dyn, na34::Dyn> for Fit<'_, '_> {
+    type ResidualStorage = na34::VecStorage<f64, na34::Dyn, na34::U1>;
+    type JacobianStorage = na34::VecStorage<f64, na34::Dyn, na34::Dyn>;
+    type ParameterStorage = na34::VecStorage<f64, na34::Dyn, na34::U1>;
+
+    fn set_params(&mut self, z: &na34::DVector<f64>) {
+        self.z.copy_from(z);
+    }
+
+    fn params(&self) -> na34::DVector<f64> {
+        self.z.clone()
+    }
+
+    fn residuals(&self) -> Option<na34::DVector<f64>> {
+        let r = self.fail(self.problem.residual(&self.theta(&self.z), self.data))?;
+        let white: Vec<f64> = (0..6)
+            .flat_map(|c| whiten(&r[c], self.noise[c]).collect::<Vec<_>>())
+            .collect();
+        Some(na34::DVector::from_vec(white))
+    }
+
+    fn jacobian(&self) -> Option<na34::DMatrix<f64>> {
+        let d = self.fail(
+            self.problem
+                .sensitivities(&self.theta(&self.z), &self.data.times_s),
+        )?;
+        let m: usize = self.data.values.iter().map(Vec::len).sum();
+        let mut j = na34::DMatrix::zeros(m, self.basis.len());
+        let white: Vec<Vec<f64>> = d
+            .iter()
+            .map(|col| {
+                (0..6)
+                    .flat_map(|c| whiten(&col[c], self.noise[c]).collect::<Vec<_>>())
+                    .collect()
+            })
+            .collect();
+        for (col, b) in self.basis.iter().enumerate() {
+            for (i, w) in white.iter().enumerate() {
+                if b[i] != 0.0 {
+                    for (row, v) in w.iter().enumerate() {
+                        // The residual is record − twin: its derivative is −d.
+                        j[(row, col)] -= b[i] * v;
+                    }
+                }
+            }
+        }
+        Some(j)
+    }
+}
+
+/// Runs the crate's Levenberg–Marquardt from `origin` along `basis`, starting at `z0`;
+/// the parameters it ends at and its evaluations.
+pub(super) fn minimise(
+    problem: &Problem,
+    data: &Data,
+    noise: Noise,
+    origin: [f64; COUNT],
+    basis: Vec<[f64; COUNT]>,
+    z0: Vec<f64>,
+) -> Result<([f64; COUNT], usize), StudyError> {
+    let fit = Fit {
+        problem,
+        data,
+        noise,
+        origin,
+        basis,
+        z: na34::DVector::from_vec(z0),
+        failure: Mutex::new(None),
+    };
+    let (fit, report) = levenberg_marquardt::LevenbergMarquardt::new()
+        .with_xtol(1e-6)
+        .with_ftol(1e-8)
+        .minimize(fit);
+    if let Some(e) = fit.failure.lock().expect("failure").take() {
+        return Err(e);
+    }
+    if report.termination.was_usage_issue() {
+        return Err(StudyError::Failed(format!(
+            "the identification's least squares stopped: {:?}",
+            report.termination
+        )));
+    }
+    Ok((fit.theta(&fit.z), report.number_of_evaluations))
+}
+
+pub(super) fn rms_of(r: &[Vec<f64>; 6]) -> [f64; 6] {
+    std::array::from_fn(|c| crate::study::rms(r[c].iter().copied()))
+}
+
+/// The eigen-split of `info` over the parameters `free` (the others held): the
+/// directions determined (σ within [`NOT_IDENTIFIABLE_BEYOND`] tolerances), those
+/// not, and the latter as vectors.
+pub(super) fn split(
+    info: &DMatrix<f64>,
+    free: &[bool; COUNT],
+) -> (Vec<[f64; COUNT]>, Vec<Unidentified>, Vec<[f64; COUNT]>) {
+    let index: Vec<usize> = (0..COUNT).filter(|&i| free[i]).collect();
+    let sub = DMatrix::from_fn(index.len(), index.len(), |a, b| info[(index[a], index[b])]);
+    let eigen = SymmetricEigen::new(sub);
+    let mut kept = Vec::new();
+    let mut dropped = Vec::new();
+    let mut dropped_dirs = Vec::new();
+    for (k, &lambda) in eigen.eigenvalues.iter().enumerate() {
+        let mut v = [0.0; COUNT];
+        for (a, &i) in index.iter().enumerate() {
+            v[i] = eigen.eigenvectors[(a, k)];
+        }
+        let sigma = 1.0 / lambda.max(1e-300).sqrt();
+        if sigma <= NOT_IDENTIFIABLE_BEYOND {
+            kept.push(v);
+        } else {
+            let largest = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let mut along: Vec<(&'static str, f64)> = (0..COUNT)
+                .filter(|&i| v[i].abs() >= 0.1 * largest)
+                .map(|i| (PARAMETERS[i].key, v[i]))
+                .collect();
+            along.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+            dropped.push(Unidentified {
+                sigma_tolerances: sigma,
+                along,
+            });
+            dropped_dirs.push(v);
+        }
+    }
+    dropped.sort_by(|a, b| b.sigma_tolerances.total_cmp(&a.sigma_tolerances));
+    (kept, dropped, dropped_dirs)
+}
+
+/// What `info` determines: the directions the fit moves in, the directions of all
+/// parameters it does not determine (for the report), and the parameters held at
+/// their assumed values: every parameter with at least half its weight in the
+/// undetermined directions, taken out until none is left (the directions among the
+/// rest then recomputed), so that a parameter reported as not identifiable keeps its
+/// assumed value exactly.
+pub(super) fn determined(
+    info: &DMatrix<f64>,
+) -> (Vec<[f64; COUNT]>, Vec<Unidentified>, [bool; COUNT]) {
+    let (_, unidentified, _) = split(info, &[true; COUNT]);
+    let mut free = [true; COUNT];
+    loop {
+        let (kept, _, dropped) = split(info, &free);
+        let held = |i: usize| dropped.iter().map(|d| d[i] * d[i]).sum::<f64>();
+        let newly: Vec<usize> = (0..COUNT).filter(|&i| free[i] && held(i) >= 0.5).collect();
+        if newly.is_empty() {
+            return (kept, unidentified, free.map(|f| !f));
+        }
+        for i in newly {
+            free[i] = false;
+        }
+    }
+}
+
+/// Identifies the parameters from `data`, starting from the scenario's assumptions
+/// and the record's aligned start `time_offset_s`: a first fit in the directions the
+/// record determines with the sensor's stated noise ([`predicted_noise`]), the noise
+/// measured on its residual, the identifiable directions from the information there
+/// with that noise, and the final fit in those directions from the assumed values.
+pub fn identify(
+    problem: &Problem,
+    record: &Data,
+    time_offset_s: f64,
+) -> Result<Identification, StudyError> {
+    let wall = std::time::Instant::now();
+    let duration = problem.scenario.profile.duration_s;
+    let data = &record.during(time_offset_s, duration);
+    if data.times_s.len() < 2 * COUNT {
+        return Err(StudyError::Failed(format!(
+            "the record holds {} samples of the move; the identification needs at least {}",
+            data.times_s.len(),
+            2 * COUNT
+        )));
+    }
+    let assumed = problem.assumed(time_offset_s);
+    let before = problem.residual(&assumed, data)?;
+    // First in the directions the record would determine with the sensor's stated noise.
+    let spec = problem
+        .scenario
+        .sensor
+        .as_ref()
+        .ok_or(StudyError::NoSensor)?;
+    let interval = data.times_s.get(1).map_or(1.0, |t| t - data.times_s[0]);
+    let stated = predicted_noise(spec, 1.0 / interval, problem.scenario.simulation.dt_s);
+    let d = problem.sensitivities(&assumed, &data.times_s)?;
+    let (kept, _, _) = determined(&information(&d, &stated));
+    let zeros = vec![0.0; kept.len()];
+    let (first, evaluations_a) = minimise(problem, data, stated, assumed, kept, zeros)?;
+    // The move as the first fit times it: the pre-fit alignment is off where the
+    // card's clock is (18 ms over a 12 s test at 0.3 %).
+    let data = &record.during(first[TIME_OFFSET], duration);
+    let noise = measured_noise(&problem.residual(&first, data)?);
+    let d = problem.sensitivities(&first, &data.times_s)?;
+    let (kept, unidentified, fixed) = determined(&information(&d, &noise));
+    // Start the final fit at the first fit's place within the determined directions.
+    let u_first: [f64; COUNT] =
+        std::array::from_fn(|i| (first[i] - assumed[i]) / PARAMETERS[i].tolerance_si);
+    let z0: Vec<f64> = kept
+        .iter()
+        .map(|b| b.iter().zip(&u_first).map(|(x, y)| x * y).sum())
+        .collect();
+    let (theta, evaluations_b) = minimise(problem, data, noise, assumed, kept.clone(), z0)?;
+
+    // The covariance of the final fit, in tolerance units: V (J_zᵀ J_z)⁻¹ Vᵀ · χ²/dof.
+    let residual = problem.residual(&theta, data)?;
+    let m: usize = residual.iter().map(Vec::len).sum();
+    let chi2: f64 = (0..6)
+        .map(|c| whiten(&residual[c], noise[c]).map(|e| e * e).sum::<f64>())
+        .sum();
+    let dof = (m - kept.len()).max(1) as f64;
+    let chi2_per_dof = chi2 / dof;
+    let d = problem.sensitivities(&theta, &data.times_s)?;
+    let info = information(&d, &noise);
+    let v = DMatrix::from_fn(COUNT, kept.len(), |i, k| kept[k][i]);
+    let reduced = v.transpose() * &info * &v;
+    let cov_z = reduced
+        .try_inverse()
+        .ok_or_else(|| StudyError::Failed("the identification's information is singular".into()))?;
+    let cov = &v * cov_z * v.transpose() * chi2_per_dof;
+    let full = (info.clone() * chi2_per_dof.recip())
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::from_element(COUNT, COUNT, f64::INFINITY));
+    let estimates: Vec<Estimate> = (0..COUNT)
+        .map(|i| {
+            let p = PARAMETERS[i];
+            let identifiable = !fixed[i];
+            let shown = |x: f64| x * p.per_si;
+            Estimate {
+                key: p.key,
+                unit: p.unit,
+                assumed: shown(assumed[i]),
+                fitted: shown(theta[i]),
+                sigma: full[(i, i)].max(0.0).sqrt() * p.tolerance_si * p.per_si,
+                sigma_held: cov[(i, i)].max(0.0).sqrt() * p.tolerance_si * p.per_si,
+                tolerance: p.tolerance_si * p.per_si,
+                identifiable,
+            }
+        })
+        .collect();
+    let (correlation, degenerate) = correlations(&full);
+    let fitted = problem.predict(&theta, &data.times_s)?;
+    Ok(Identification {
+        times_s: data.times_s.clone(),
+        estimates,
+        theta,
+        assumed,
+        unidentified,
+        degenerate,
+        correlation,
+        noise,
+        rms_before: rms_of(&before),
+        rms_after: rms_of(&residual),
+        chi2_per_dof,
+        residual,
+        fitted,
+        evaluations: (evaluations_a, evaluations_b),
+        physics: problem.physics_runs(),
+        wall_s: wall.elapsed().as_secs_f64(),
+    })
+}
+
+/// The correlation matrix of the covariance `full` (0 where a variance is not finite)
+/// and the pairs correlated beyond [`DEGENERATE_CORRELATION`].
+pub(super) fn correlations(full: &DMatrix<f64>) -> (Vec<Vec<f64>>, Vec<Degenerate>) {
+    let correlation: Vec<Vec<f64>> = (0..COUNT)
+        .map(|i| {
+            (0..COUNT)
+                .map(|j| {
+                    let s = (full[(i, i)] * full[(j, j)]).sqrt();
+                    if s > 0.0 && s.is_finite() {
+                        full[(i, j)] / s
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let mut degenerate = Vec::new();
+    for i in 0..COUNT {
+        for j in i + 1..COUNT {
+            if correlation[i][j].abs() > DEGENERATE_CORRELATION {
+                degenerate.push(Degenerate {
+                    pair: (PARAMETERS[i].key, PARAMETERS[j].key),
+                    correlation: correlation[i][j],
+                });
+            }
+        }
+    }
+    (correlation, degenerate)
+}
+
+/// The Cramér–Rao bound of a record of `problem`'s test at `rate_hz` over the
+/// command's `duration_s`, with the sensor's own noise ([`predicted_noise`]) at the
+/// assumed parameters: per parameter its σ (display units) with every parameter
+/// fitted together, and the directions beyond [`NOT_IDENTIFIABLE_BEYOND`].
+pub fn bound(
+    problem: &Problem,
+    rate_hz: f64,
+    duration_s: f64,
+) -> Result<(Vec<f64>, Vec<Unidentified>), StudyError> {
+    let spec = problem
+        .scenario
+        .sensor
+        .as_ref()
+        .ok_or(StudyError::NoSensor)?;
+    let n = (duration_s * rate_hz).floor() as usize + 1;
+    let times: Vec<f64> = (0..n).map(|k| k as f64 / rate_hz).collect();
+    let theta = problem.assumed(0.0);
+    let noise = predicted_noise(spec, rate_hz, problem.scenario.simulation.dt_s);
+    let d = problem.sensitivities(&theta, &times)?;
+    let info = information(&d, &noise);
+    let (_, unidentified, _) = split(&info, &[true; COUNT]);
+    let cov = info
+        .clone()
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::from_element(COUNT, COUNT, f64::INFINITY));
+    let sigma = (0..COUNT)
+        .map(|i| cov[(i, i)].max(0.0).sqrt() * PARAMETERS[i].tolerance_si * PARAMETERS[i].per_si)
+        .collect();
+    Ok((sigma, unidentified))
+}

@@ -1,0 +1,294 @@
+//! The identification's problem: the twin as a function of the parameters (the physics
+//! re-run only when the card's interval or the servos' gain moves, cached by their
+//! value; the sensor's parameters re-read the stored motion), its residual against the
+//! record and its derivatives.
+
+use std::sync::{Arc, Mutex};
+
+use nalgebra::{UnitQuaternion, Vector3};
+use rayon::prelude::*;
+
+use super::parameters::*;
+use crate::model::RigModel;
+use crate::physics::PlateMotion;
+use crate::pipeline::card::Card;
+use crate::pipeline::profile::{self, Trajectory};
+use crate::pipeline::setpoints::SetpointTable;
+use crate::scenario::Scenario;
+use crate::sensor::imu::{self, ImuSpec, ImuState};
+use crate::study::{StudyError, safe_plan, simulated_plate};
+
+/// The record as the fit sees it: per channel the samples in physical units at
+/// `times_s` (the record's own time base).
+pub struct Data {
+    /// Record times of the samples (s), uniform.
+    pub times_s: Vec<f64>,
+    /// Per channel, the samples (m/s², rad/s).
+    pub values: [Vec<f64>; 6],
+}
+
+/// The parameters a physics run depends on: the card's interval and the gain scale.
+pub(super) type PhysicsKey = (f64, f64);
+/// A physics run's plate, one motion per step, shared between the fit's threads.
+pub(super) type Motion = Arc<Vec<PlateMotion>>;
+
+impl Data {
+    /// The samples whose time less `offset_s` lies within [0, `duration_s`]: the move,
+    /// the command starting at `offset_s`.
+    pub fn during(&self, offset_s: f64, duration_s: f64) -> Self {
+        let inside: Vec<usize> = (0..self.times_s.len())
+            .filter(|&k| (0.0..=duration_s).contains(&(self.times_s[k] - offset_s)))
+            .collect();
+        Self {
+            times_s: inside.iter().map(|&k| self.times_s[k]).collect(),
+            values: std::array::from_fn(|c| inside.iter().map(|&k| self.values[c][k]).collect()),
+        }
+    }
+}
+
+/// The twin as a function of the parameters.
+pub struct Problem<'a> {
+    pub(super) model: &'a RigModel,
+    pub(super) scenario: &'a Scenario,
+    pub(super) trajectory: Trajectory,
+    pub(super) table: SetpointTable,
+    /// The noiseless sensor with the scenario's assumptions.
+    pub(super) base: ImuSpec,
+    /// How long each physics run lasts from the card's start (s).
+    pub(super) simulate_s: f64,
+    /// Physics runs made, by (interval, gain scale).
+    pub(super) cache: Mutex<Vec<(PhysicsKey, Motion)>>,
+    /// Physics runs and their wall time (s).
+    pub(super) physics: Mutex<(usize, f64)>,
+}
+
+impl<'a> Problem<'a> {
+    /// The twin of `scenario` (its assumptions the starting point), simulated for
+    /// `simulate_s` from the card's start.
+    pub fn new(
+        model: &'a RigModel,
+        scenario: &'a Scenario,
+        simulate_s: f64,
+    ) -> Result<Self, StudyError> {
+        let spec = scenario.sensor.as_ref().ok_or(StudyError::NoSensor)?;
+        let trajectory = profile::integrate(&scenario.profile, &model.geometry.home)
+            .map_err(|e| StudyError::Failed(e.to_string()))?;
+        let table = safe_plan(model, scenario, &trajectory)?.setpoints;
+        let mut base = spec.clone();
+        for triad in [&mut base.accel, &mut base.gyro] {
+            triad.noise_density = 0.0;
+            triad.bias_instability = 0.0;
+        }
+        base.daq.quantise = false;
+        Ok(Self {
+            model,
+            scenario,
+            trajectory,
+            table,
+            base,
+            simulate_s,
+            cache: Mutex::new(Vec::new()),
+            physics: Mutex::new((0, 0.0)),
+        })
+    }
+
+    /// The parameters the scenario assumes, with `time_offset_s` for the record's start.
+    pub fn assumed(&self, time_offset_s: f64) -> [f64; COUNT] {
+        let mut theta = [0.0; COUNT];
+        let s = &self.base;
+        theta[INTERVAL] = self.scenario.controller.actual_interval_s;
+        theta[SERVO_GAIN] = 1.0;
+        theta[TIME_OFFSET] = time_offset_s;
+        for i in 0..3 {
+            theta[POSITION + i] = s.plate_from_sensor.translation.vector[i];
+            theta[ACCEL_BIAS + i] = s.accel.bias[i];
+            theta[GYRO_BIAS + i] = s.gyro.bias[i];
+            theta[ACCEL_SCALE + i] = s.accel.scale_factor_error[i];
+            theta[GYRO_SCALE + i] = s.gyro.scale_factor_error[i];
+        }
+        theta
+    }
+
+    /// The sensor with the parameters `theta` (noiseless).
+    pub fn sensor(&self, theta: &[f64; COUNT]) -> ImuSpec {
+        let mut s = self.base.clone();
+        let v = |first: usize| Vector3::new(theta[first], theta[first + 1], theta[first + 2]);
+        s.plate_from_sensor.translation.vector = v(POSITION);
+        s.plate_from_sensor.rotation =
+            self.base.plate_from_sensor.rotation * UnitQuaternion::from_scaled_axis(v(ROTATION));
+        s.accel.bias = v(ACCEL_BIAS);
+        s.gyro.bias = v(GYRO_BIAS);
+        s.accel.scale_factor_error = v(ACCEL_SCALE);
+        s.gyro.scale_factor_error = v(GYRO_SCALE);
+        s
+    }
+
+    /// The scenario with the physics parameters of `theta`: the card at the fitted
+    /// interval, every PD gain scaled.
+    pub fn physics_scenario(&self, theta: &[f64; COUNT]) -> Scenario {
+        let mut s = self.scenario.clone();
+        s.controller.actual_interval_s = theta[INTERVAL];
+        let g = &mut s.simulation.gains;
+        let k = theta[SERVO_GAIN];
+        g.prismatic_kp_n_m *= k;
+        g.prismatic_kd_n_s_m *= k;
+        g.revolute_kp_nm_rad *= k;
+        g.revolute_kd_nm_s_rad *= k;
+        s
+    }
+
+    /// The plate's motion at the interval and gain of `theta`, run once per value.
+    fn motion(&self, theta: &[f64; COUNT]) -> Result<Motion, StudyError> {
+        let key = (theta[INTERVAL], theta[SERVO_GAIN]);
+        if let Some((_, m)) = self
+            .cache
+            .lock()
+            .expect("cache")
+            .iter()
+            .find(|(k, _)| *k == key)
+        {
+            return Ok(m.clone());
+        }
+        if !(key.0 > 0.0 && key.1 > 0.0) {
+            return Err(StudyError::Failed(format!(
+                "the fit left the rig: interval {} ms, servo gain scale {}",
+                key.0 * 1e3,
+                key.1
+            )));
+        }
+        let wall = std::time::Instant::now();
+        let scenario = self.physics_scenario(theta);
+        let card = Card::load(
+            self.model,
+            &self.trajectory,
+            &self.table,
+            &scenario.controller,
+            scenario.simulation.gravity_m_s2,
+        );
+        let motion = Arc::new(simulated_plate(
+            self.model,
+            &scenario,
+            &self.trajectory,
+            &card,
+            self.simulate_s,
+        )?);
+        let mut p = self.physics.lock().expect("physics");
+        p.0 += 1;
+        p.1 += wall.elapsed().as_secs_f64();
+        let mut cache = self.cache.lock().expect("cache");
+        if cache.len() > 64 {
+            cache.remove(0);
+        }
+        cache.push((key, motion.clone()));
+        Ok(motion)
+    }
+
+    /// Physics runs made and their summed wall time (s).
+    pub fn physics_runs(&self) -> (usize, f64) {
+        *self.physics.lock().expect("physics")
+    }
+
+    /// The twin's noiseless reading at every record time of `data` with `theta`.
+    pub fn predict(
+        &self,
+        theta: &[f64; COUNT],
+        times_s: &[f64],
+    ) -> Result<[Vec<f64>; 6], StudyError> {
+        let motion = self.motion(theta)?;
+        Ok(self.read(theta, &motion, times_s))
+    }
+
+    fn read(&self, theta: &[f64; COUNT], motion: &[PlateMotion], times_s: &[f64]) -> [Vec<f64>; 6] {
+        let spec = self.sensor(theta);
+        let dt = self.scenario.simulation.dt_s;
+        let gravity = Vector3::new(0.0, 0.0, self.scenario.simulation.gravity_m_s2);
+        let mut state = ImuState::new(&spec, 0);
+        // As the record's sensor: at rest on the plate before the first step.
+        if let Some(first) = motion.first() {
+            let (f, w) = spec.sensed(&first.at_rest(), &gravity);
+            state.settle(&spec, &f, &w, dt);
+        }
+        let steps: Vec<[f64; 6]> = motion
+            .iter()
+            .map(|plate| {
+                let (f, w) = spec.sensed(plate, &gravity);
+                let s = imu::sample(&spec, &mut state, &f, &w, dt);
+                let (a, g) = (s.accel_m_s2, s.gyro_rad_s);
+                [a.x, a.y, a.z, g.x, g.y, g.z]
+            })
+            .collect();
+        let n = steps.len();
+        // Step k ends at (k + 1) dt; before the first the rig rests on it.
+        std::array::from_fn(|c| {
+            times_s
+                .iter()
+                .map(|&t| {
+                    let x = ((t - theta[TIME_OFFSET]) / dt - 1.0).clamp(0.0, (n - 1) as f64);
+                    let k = (x.floor() as usize).min(n.saturating_sub(2));
+                    let u = x - k as f64;
+                    let (a, b) = (steps[k][c], steps[(k + 1).min(n - 1)][c]);
+                    a + u * (b - a)
+                })
+                .collect()
+        })
+    }
+
+    /// The record less the twin, per channel (not whitened).
+    pub fn residual(&self, theta: &[f64; COUNT], data: &Data) -> Result<[Vec<f64>; 6], StudyError> {
+        let m = self.predict(theta, &data.times_s)?;
+        Ok(std::array::from_fn(|c| {
+            data.values[c]
+                .iter()
+                .zip(&m[c])
+                .map(|(y, p)| y - p)
+                .collect()
+        }))
+    }
+
+    /// The derivatives of the twin's reading at `times_s` along each parameter in
+    /// tolerance units, by central differences of one tolerance (the interval and the
+    /// gain re-run the physics, in parallel): per parameter, per channel, per sample.
+    pub fn sensitivities(
+        &self,
+        theta: &[f64; COUNT],
+        times_s: &[f64],
+    ) -> Result<Vec<[Vec<f64>; 6]>, StudyError> {
+        // The step of the central difference, in tolerances.
+        let h = |i: usize| {
+            if PARAMETERS[i].moves_plate {
+                PHYSICS_DIFFERENCE
+            } else {
+                1.0
+            }
+        };
+        let shifted = |i: usize, sign: f64| {
+            let mut t = *theta;
+            t[i] += sign * h(i) * PARAMETERS[i].tolerance_si;
+            t
+        };
+        // The physics runs first, in parallel (each cached).
+        let runs: Vec<[f64; COUNT]> = std::iter::once(*theta)
+            .chain(
+                (0..COUNT)
+                    .filter(|&i| PARAMETERS[i].moves_plate)
+                    .flat_map(|i| [shifted(i, 1.0), shifted(i, -1.0)]),
+            )
+            .collect();
+        runs.par_iter()
+            .map(|t| self.motion(t).map(|_| ()))
+            .collect::<Result<Vec<()>, _>>()?;
+        (0..COUNT)
+            .into_par_iter()
+            .map(|i| {
+                let (up, down) = (shifted(i, 1.0), shifted(i, -1.0));
+                let (a, b) = (self.predict(&up, times_s)?, self.predict(&down, times_s)?);
+                Ok(std::array::from_fn(|c| {
+                    a[c].iter()
+                        .zip(&b[c])
+                        .map(|(x, y)| 0.5 * (x - y) / h(i))
+                        .collect()
+                }))
+            })
+            .collect()
+    }
+}
