@@ -152,6 +152,12 @@ enum Command {
         /// on it.
         #[arg(long, default_value = "x", allow_hyphen_values = true)]
         rocket_axis: twin::flight::RocketAxis,
+        /// With FLIGHT a simulated accelerometer's own file (RocketPy's
+        /// `export_measured_data`: `t,ax,ay,az` CSV, or JSON), the gyroscope's file beside
+        /// it: the two are read as one flight, --rocket-axis naming the sensor's axis
+        /// along the rocket (RocketPy's is z).
+        #[arg(long, value_name = "GYRO")]
+        gyro: Option<PathBuf>,
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
@@ -279,6 +285,7 @@ fn run(cli: Cli) -> Result<bool> {
         Command::Rehearse {
             flight,
             rocket_axis,
+            gyro,
             out,
             scenario,
             plots,
@@ -289,7 +296,12 @@ fn run(cli: Cli) -> Result<bool> {
                 path: &scenario,
                 overlays: &overlay,
             };
-            cli::rehearse::rehearse_cmd(&model, &flight, rocket_axis, &out, base, plots, rrd)
+            let flight = cli::rehearse::FlightFiles {
+                flight: &flight,
+                gyro: gyro.as_deref(),
+                rocket_axis,
+            };
+            cli::rehearse::rehearse_cmd(&model, flight, &out, base, plots, rrd)
         }
         Command::DesignTest { scenario, out } => {
             cli::compare::design_test_cmd(&model, &scenario, &out).map(|_| true)

@@ -26,6 +26,10 @@ fn load(name: &str) -> Result<Flight, String> {
 /// rad/s).
 const SIX_DECIMALS: f64 = 2.5e-4;
 
+/// How far RocketPy's accelerometer's gravity strays from the pad's along the first
+/// 5 s of the flight (its own gravity model, m/s²).
+const GRAVITY_MODEL: f64 = 0.02;
+
 /// The pad's specific force, 1 g, within this (m/s²): twin adds the standard g to
 /// RocketPy's kinematic acceleration (zero on the rail).
 const PAD_G: f64 = 1e-6;
@@ -267,4 +271,93 @@ fn twin_rehearse_says_on_standard_error_how_many_rows_it_merged() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("r/report.json")).unwrap()).unwrap();
     assert_eq!(report["flight"]["repeated_times"]["rows_merged"], 234);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// RocketPy's sensors' own files, CSV or JSON, read as one flight (`twin rehearse
+/// ACCEL --gyro GYRO --rocket-axis z`). RocketPy 1.13.0's accelerometer adds gravity
+/// instead of subtracting it, so its files are refused at the pad (declared z) or at the
+/// boost (declared -z), the same way from CSV and from JSON.
+#[test]
+fn rocketpy_sensor_files_read_as_a_flight_and_1_13_0s_gravity_sign_is_refused() {
+    for (accel, gyro) in [
+        ("rocketpy_1130_accel.csv", "rocketpy_1130_gyro.csv"),
+        ("rocketpy_1130_accel.json", "rocketpy_1130_gyro.json"),
+    ] {
+        let load = |axis: &str| {
+            Flight::load_sensors(fixture(accel), fixture(gyro), axis.parse().unwrap())
+                .map(|_| ())
+                .unwrap_err()
+                .to_string()
+        };
+        let e = load("z");
+        assert!(e.contains("--rocket-axis -z"), "{accel}: {e}");
+        let e = load("-z");
+        assert!(e.contains("along +z"), "{accel}: {e}");
+        assert!(
+            e.contains("pushes against the axis declared"),
+            "{accel}: {e}"
+        );
+    }
+}
+
+/// What a correct accelerometer on the same flight reads, f = a_B + q⁻¹ g ẑ from
+/// RocketPy's body-frame export, written as RocketPy's sensor CSV, with RocketPy's own
+/// gyroscope file beside it: read as a flight it is the body-frame export's flight (the
+/// rates from two files RocketPy wrote agree through the gyroscope's resampling and
+/// the axes' mapping). And RocketPy 1.13.0's accelerometer differs from it by twice the
+/// local gravity (9.7957 m/s² at 1400 m) in every sample.
+#[test]
+fn a_sensor_pair_reads_as_the_flight_rocketpy_exported() {
+    let rows = |name: &str| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(fixture(name))
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with(['#', 't']))
+            .map(|l| l.split(',').map(|c| c.trim().parse().unwrap()).collect())
+            .collect()
+    };
+    let body = rows("rocketpy_1130_body_imu_dt001.csv");
+    let buggy = rows("rocketpy_1130_accel.csv");
+    let mut accel = String::from("t,ax,ay,az\n");
+    let mut worst_bug = 0.0f64;
+    for (r, b) in body.iter().zip(&buggy) {
+        assert!((r[0] - b[0]).abs() < 1e-9, "{} against {}", r[0], b[0]);
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            r[4], r[5], r[6], r[7],
+        ));
+        let up = q.inverse() * Vector3::new(0.0, 0.0, 1.0);
+        let f = Vector3::new(r[1], r[2], r[3]) + up * STANDARD_GRAVITY;
+        accel += &format!("{},{},{},{}\n", r[0], f.x, f.y, f.z);
+        // RocketPy 1.13.0: a_B − q⁻¹ g_local ẑ.
+        let local = 9.79565;
+        let wrong = Vector3::new(b[1], b[2], b[3]);
+        let expected_wrong = Vector3::new(r[1], r[2], r[3]) - up * local;
+        worst_bug = worst_bug.max((wrong - expected_wrong).amax());
+    }
+    // Measured 0.0095 m/s² at most (0.01 % of the boost): RocketPy's sensor takes its
+    // gravity from its own model along the flight, not the pad's constant used here.
+    assert!(
+        worst_bug < GRAVITY_MODEL,
+        "RocketPy 1.13.0's accelerometer off a_B − g by {worst_bug}"
+    );
+    let path = std::env::temp_dir().join(format!("twin-accel-{}.csv", std::process::id()));
+    std::fs::write(&path, accel).unwrap();
+    let pair = Flight::load_sensors(
+        &path,
+        fixture("rocketpy_1130_gyro.csv"),
+        "z".parse().unwrap(),
+    );
+    std::fs::remove_file(&path).ok();
+    let pair = pair.unwrap();
+    assert_eq!(pair.format, Format::Sensors);
+    let export = load("rocketpy_1130_body_imu_dt001.csv").unwrap();
+    assert_on_the_pad(&pair);
+    let mut worst = 0.0f64;
+    for k in 0..pair.time_s.len() {
+        let (f, w) = export.at(pair.time_s[k]);
+        worst = worst
+            .max((pair.specific_force_m_s2[k] - f).amax())
+            .max((pair.rate_rad_s[k] - w).amax());
+    }
+    assert!(worst < SIX_DECIMALS, "largest difference {worst}");
 }

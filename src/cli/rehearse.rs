@@ -11,17 +11,29 @@ use twin::output::run_dir::RunDir;
 use twin::study;
 use twin::study::cost::short;
 
+/// The flight a rehearsal reads: one flight file, or a simulated accelerometer's file
+/// with its gyroscope's, and the axis a plain or sensor file has along the rocket.
+pub struct FlightFiles<'a> {
+    pub flight: &'a Path,
+    pub gyro: Option<&'a Path>,
+    pub rocket_axis: twin::flight::RocketAxis,
+}
+
 pub fn rehearse_cmd(
     model: &RigModel,
-    flight_path: &Path,
-    rocket_axis: twin::flight::RocketAxis,
+    files: FlightFiles,
     dir: &Path,
     base_file: super::ScenarioFile,
     plots: bool,
     rrd: Option<PathBuf>,
 ) -> Result<bool> {
+    use twin::flight::Flight;
     use twin::rehearse;
-    let flight = twin::flight::Flight::load(flight_path, rocket_axis)?;
+    let flight_path = files.flight;
+    let flight = match files.gyro {
+        Some(gyro) => Flight::load_sensors(flight_path, gyro, files.rocket_axis)?,
+        None => Flight::load(flight_path, files.rocket_axis)?,
+    };
     if flight.repeated_times.rows_merged > 0 {
         eprintln!("{}: {}", flight_path.display(), flight.repeated_times);
     }

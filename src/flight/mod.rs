@@ -56,6 +56,7 @@ mod openrocket;
 mod plain;
 mod reading;
 mod rocketpy;
+mod sensors;
 mod table;
 
 pub use reading::{
@@ -105,6 +106,38 @@ impl Flight {
             Err(_) => encoding_rs::WINDOWS_1252.decode(&bytes).0,
         };
         Self::parse(&text, &p, rocket_axis)
+    }
+
+    /// Reads a simulated IMU's own files as a flight: the accelerometer's `accel` and
+    /// the gyroscope's `gyro` (RocketPy's `export_measured_data`, CSV or JSON, each on
+    /// its own time base), with `rocket_axis` the sensor's axis along the rocket.
+    pub fn load_sensors(
+        accel: impl AsRef<Path>,
+        gyro: impl AsRef<Path>,
+        rocket_axis: RocketAxis,
+    ) -> Result<Self, FlightError> {
+        let read_text = |path: &Path| {
+            let p = path.display().to_string();
+            std::fs::read(path)
+                .map_err(|error| FlightError::Io {
+                    path: p.clone(),
+                    error,
+                })
+                .map(|bytes| (String::from_utf8_lossy(&bytes).into_owned(), p))
+        };
+        let (a, a_path) = read_text(accel.as_ref())?;
+        let (g, g_path) = read_text(gyro.as_ref())?;
+        let (read, repeated_times) = sensors::read((&a, &a_path), (&g, &g_path), rocket_axis)?;
+        Ok(Self {
+            source: a_path,
+            format: read.format,
+            time_s: read.time_s,
+            specific_force_m_s2: read.force,
+            rate_rad_s: read.rate,
+            events: Vec::new(),
+            gaps: read.gaps,
+            repeated_times,
+        })
     }
 
     /// Parses flight text; `path` names it in errors.

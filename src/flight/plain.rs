@@ -87,7 +87,7 @@ pub(super) fn check_pad(
 /// axis. A boost against it, with the pad's 1 g along it (the pad check passed), is a
 /// file whose gravity has the wrong sign: refused, naming the axis the boost is on, so
 /// that the flight is not played mirrored.
-fn check_boost(
+pub(super) fn check_boost(
     table: &Table,
     t: &[f64],
     f: &[Vector3<f64>],

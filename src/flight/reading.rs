@@ -14,6 +14,9 @@ pub enum Format {
     RocketPy,
     /// A plain CSV of body-frame specific force and rates.
     Plain,
+    /// A simulated IMU's own files: an accelerometer's and a gyroscope's (RocketPy's
+    /// `export_measured_data`, CSV or JSON).
+    Sensors,
 }
 
 /// Rows of a flight file under a time stamp the next row repeats, merged into that row
