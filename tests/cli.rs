@@ -405,7 +405,15 @@ fn rehearse_plays_the_sample_flight_and_says_what_it_verifies() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["flight"]["format"], "OpenRocket");
-    assert_eq!(report["window"]["flight_start_s"], 0.5);
+    // Chosen from the flight (no cueing.window_s in scenarios/rehearse.toml): 0.5 s
+    // before lift-off (0.022 s), clamped to the file's start, to 1 s after burnout.
+    assert_eq!(report["window"]["flight_start_s"], 0.0);
+    let chosen = report["window"]["window_chosen"].as_str().unwrap();
+    assert!(
+        chosen.contains("lift-off at 0.022 s (the LIFTOFF event)")
+            && chosen.contains("burnout at 2.5 s (the BURNOUT event)"),
+        "{chosen}"
+    );
     for axis in ["ax", "ay", "az", "wx", "wy", "wz"] {
         for key in ["follow_fraction", "flight_peak", "rig_peak"] {
             assert!(report["axes"][axis][key].is_number(), "axes.{axis}.{key}");

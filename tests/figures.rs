@@ -191,7 +191,13 @@ fn rehearsal_figures_show_the_flight_and_the_rig_each_on_its_own_scale() {
     }
     let overview = &figures[6];
     assert_eq!(overview.x_label, "flight time (s)");
-    assert!(overview.spans[0].name.starts_with("played: 0.50–3.00 s"));
+    // The window chosen from the flight: 0.5 s before lift-off (0.022 s, clamped to
+    // the file's start) to 1 s after burnout (2.5 s).
+    assert!(
+        overview.spans[0].name.starts_with("played: 0.00–3.50 s"),
+        "{}",
+        overview.spans[0].name
+    );
     assert_eq!(overview.marks.len(), r.flight.events.len());
     let dir = scratch("rehearsal");
     for path in plots::render_all(&figures, &dir).unwrap() {

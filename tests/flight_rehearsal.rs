@@ -148,8 +148,10 @@ fn tilt_coordination_holds_a_sustained_specific_force_within_the_tilt_rate_limit
         cue.samples.iter().any(|s| s.tilt_rate_limited),
         "the limit bound on the way"
     );
-    // Settled: gravity along the tilted plate's x is the commanded specific force.
-    let last = cue.samples.last().unwrap();
+    // Settled: gravity along the tilted plate's x is the commanded specific force, up to
+    // where the taper fades the cue out at the window's end.
+    let whole = cue.profile.duration_s - cue.taper_rig_s;
+    let last = cue.samples.iter().rfind(|s| s.time_s <= whole).unwrap();
     let seen = Rotation3::from_euler_angles(last.tilt_rad[0], last.tilt_rad[1], 0.0).transpose()
         * Vector3::new(0.0, 0.0, g);
     assert!((seen.x - lateral).abs() < 1e-3, "{seen}");
@@ -325,4 +327,52 @@ fn a_cueing_window_outside_the_flight_or_too_short_is_refused() {
         assert!(err.starts_with("cueing.window_s = ["), "{err}");
         assert!(err.contains(expected), "{err}");
     }
+}
+
+/// Without `cueing.window_s` the window is chosen from the flight (issue #27): a plain
+/// flight without events, from 0.5 s before lift-off (the specific force first past
+/// 1.5 g) to 1 s after burnout (first down to zero after it); and the cue fades in and
+/// out over `cueing.taper_s`, so that a window opening mid-boost does not step.
+#[test]
+fn the_window_is_chosen_from_the_flight_and_the_cue_fades_in_and_out() {
+    let g = STANDARD_GRAVITY;
+    let mut rows = Vec::new();
+    for k in 0..=800 {
+        let t = k as f64 * 0.01;
+        // On the pad to 2 s, a 5 g boost to 4.5 s, then a 2 g drag.
+        let fx = if t < 2.0 {
+            g
+        } else if t < 4.5 {
+            5.0 * g
+        } else {
+            -2.0 * g
+        };
+        rows.push((t, [fx, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    }
+    let flight = plain_flight(&rows);
+    let params = Params::preset("classical").unwrap();
+    let w = cueing::window(&flight, &params);
+    assert!((w.start_s - 1.5).abs() < 1e-9, "{w:?}");
+    assert!((w.end_s - 5.5).abs() < 1e-9, "{w:?}");
+    assert!(w.chosen.contains("first past 1.5 g"), "{}", w.chosen);
+    assert!(!w.from_key);
+    // A window opening mid-boost: the cue starts from rest and fades in.
+    let mut mid = params.clone();
+    mid.window_s = Some([3.0, 5.0]);
+    let model = common::sp100d();
+    let cue = cueing::cue(&model, &flight, &mid, 1e-3, 0.01, &Rotation3::identity()).unwrap();
+    let at = |t: f64| cueing::taper_weight(t, cue.profile.duration_s, cue.taper_rig_s);
+    assert_eq!(at(0.0), 0.0);
+    assert!((at(0.125) - 0.5).abs() < 1e-12);
+    assert_eq!(at(1.0), 1.0);
+    let trajectory =
+        twin::pipeline::profile::integrate(&cue.profile, &model.geometry.home).unwrap();
+    let first = trajectory.samples[0].accel_m_s2;
+    assert!(first.norm() < 1e-9, "the cue opens at rest: {first:?}");
+    // Without the taper the same window opens with the boost's step.
+    mid.taper_s = 0.0;
+    let stepped = cueing::cue(&model, &flight, &mid, 1e-3, 0.01, &Rotation3::identity()).unwrap();
+    let trajectory =
+        twin::pipeline::profile::integrate(&stepped.profile, &model.geometry.home).unwrap();
+    assert!(trajectory.samples[0].accel_m_s2.norm() > 0.1);
 }

@@ -90,7 +90,7 @@ fn the_estimate_follows_the_step_and_the_time_scale() {
     ]));
     std::fs::remove_file(&path).ok();
     assert!(
-        err.contains("cueing.window_s = [0.5, 3] at cueing.time_scale = 1000000: 2500000 s of rig time: the run would need about"),
+        err.contains("the window [0, 3.5] chosen from the flight at cueing.time_scale = 1000000: 3500000 s of rig time: the run would need about"),
         "{err}"
     );
 }

@@ -220,7 +220,9 @@ fn a_rehearsal_recording_shows_the_flight_the_cue_and_the_record() {
     )
     .unwrap();
     let r = twin::rehearse::run(&model, flight, &base, FRAMES_PER_S).unwrap();
-    assert_eq!(r.events.len(), 1, "BURNOUT is the one event in 0.5–3.0 s");
+    // The window chosen from the flight, 0–3.5 s: LAUNCH, IGNITION, LIFTOFF, LAUNCHROD
+    // and BURNOUT.
+    assert_eq!(r.events.len(), 5, "the launch's events in 0–3.5 s");
     let path = scratch("rehearsal").join("rehearsal.rrd");
     recording::write_rehearsal(&path, &model, &r).unwrap();
     let content = decode(&path);

@@ -44,13 +44,17 @@ pub fn rehearse_cmd(
             .with_context(|| base_path.display().to_string())?;
     }
     let params = &base.cueing;
-    let [start, end] = params
-        .window_s
-        .unwrap_or([flight.time_s[0], flight.time_s[flight.time_s.len() - 1]]);
+    let window = twin::flight::cueing::window(&flight, params);
+    let (start, end) = (window.start_s, window.end_s);
     let rig_s = (end - start) * params.time_scale;
     let cost = twin::study::cost::rehearsal(&base, rig_s);
+    let named = if window.from_key {
+        window.chosen.clone()
+    } else {
+        format!("the window [{start}, {end}] chosen from the flight")
+    };
     let size = format!(
-        "{}: cueing.window_s = [{start}, {end}] at cueing.time_scale = {}: {} s of rig time",
+        "{}: {named} at cueing.time_scale = {}: {} s of rig time",
         base_path.display(),
         short(params.time_scale),
         short(rig_s)

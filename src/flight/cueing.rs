@@ -24,11 +24,14 @@
 //! the pipeline's limit check like any other: [`cue`] scales the whole cue down until
 //! no limit breaks, and says which limit bound it.
 
-use biquad::{Biquad, Coefficients, DirectForm2Transposed, ToHertz, Type};
 use nalgebra::{Rotation3, Vector3};
 use serde::Deserialize;
 
 use super::Flight;
+pub use super::filters::{Filter, HighPass1};
+pub use super::window::{
+    AFTER_BURNOUT_S, BEFORE_LIFTOFF_S, DEFAULT_TAPER_S, LIFTOFF_G, Window, taper_weight,
+};
 use crate::config::{self, Invalid};
 use crate::model::RigModel;
 use crate::pipeline::channel::Channel;
@@ -39,8 +42,12 @@ use crate::units::STANDARD_GRAVITY;
 /// The washout's parameters (SI inside; the scenario's `[cueing]` keys name their units).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Params {
-    /// The flight time window played (s), start and end.
+    /// The flight time window played (s), start and end; without it, [`window`]
+    /// chooses it from the flight.
     pub window_s: Option<[f64; 2]>,
+    /// How long the cue fades in and out at the window's edges (flight s): a
+    /// raised-cosine taper, so that no window opens or closes with a step.
+    pub taper_s: f64,
     /// Whether rates the flight has no value for (OpenRocket's under a recovery device)
     /// are played as zero; if not, a window that reaches them is refused.
     pub zero_missing_rates: bool,
@@ -83,6 +90,7 @@ pub struct ParamsToml {
     preset: Option<String>,
     #[serde(default, deserialize_with = "config::maybe_numbers")]
     window_s: Option<[f64; 2]>,
+    taper_s: Option<f64>,
     missing_rates: Option<String>,
     time_scale: Option<f64>,
     #[serde(default, deserialize_with = "config::maybe_numbers")]
@@ -114,6 +122,7 @@ impl Params {
     pub fn preset(name: &str) -> Option<Self> {
         let classical = Self {
             window_s: None,
+            taper_s: DEFAULT_TAPER_S,
             zero_missing_rates: false,
             time_scale: 1.0,
             specific_force_scale: Vector3::new(0.1, 0.1, 0.1),
@@ -174,6 +183,9 @@ impl Params {
                 ));
             }
             p.window_s = Some(w);
+        }
+        if let Some(v) = raw.taper_s {
+            p.taper_s = non_negative("taper_s", v)?;
         }
         if let Some(v) = &raw.missing_rates {
             p.zero_missing_rates = match v.as_str() {
@@ -237,55 +249,10 @@ impl Params {
     }
 }
 
-/// A biquad from the `biquad` crate, or a pass-through where the design is degenerate.
-#[derive(Clone, Copy, Debug)]
-pub struct Filter(Option<DirectForm2Transposed<f64>>);
-
-impl Filter {
-    fn design(kind: Type<f64>, fs_hz: f64, corner_hz: f64, q: f64) -> Self {
-        let coefficients =
-            Coefficients::<f64>::from_params(kind, fs_hz.hz(), corner_hz.hz(), q).ok();
-        Self(coefficients.map(DirectForm2Transposed::<f64>::new))
-    }
-
-    /// Second-order high-pass s²/(s² + 2ζωs + ω²).
-    pub fn high_pass_2(fs_hz: f64, corner_hz: f64, damping: f64) -> Self {
-        Self::design(Type::HighPass, fs_hz, corner_hz, 1.0 / (2.0 * damping))
-    }
-
-    /// Second-order low-pass ω²/(s² + 2ζωs + ω²).
-    pub fn low_pass_2(fs_hz: f64, corner_hz: f64, damping: f64) -> Self {
-        Self::design(Type::LowPass, fs_hz, corner_hz, 1.0 / (2.0 * damping))
-    }
-
-    /// First-order low-pass ω/(s + ω).
-    pub fn low_pass_1(fs_hz: f64, corner_hz: f64) -> Self {
-        Self::design(Type::SinglePoleLowPass, fs_hz, corner_hz, 0.5)
-    }
-
-    /// One sample.
-    pub fn run(&mut self, x: f64) -> f64 {
-        match &mut self.0 {
-            Some(f) => f.run(x),
-            None => x,
-        }
-    }
-}
-
-/// First-order high-pass s/(s + ω), as 1 − its low-pass.
-#[derive(Clone, Copy, Debug)]
-pub struct HighPass1(Filter);
-
-impl HighPass1 {
-    /// At `corner_hz`, sampled at `fs_hz`.
-    pub fn new(fs_hz: f64, corner_hz: f64) -> Self {
-        Self(Filter::low_pass_1(fs_hz, corner_hz))
-    }
-
-    /// One sample.
-    pub fn run(&mut self, x: f64) -> f64 {
-        x - self.0.run(x)
-    }
+/// The window `params` name (`cueing.window_s`), or the one the flight calls for
+/// ([`super::window::choose`]).
+pub fn window(flight: &Flight, params: &Params) -> Window {
+    super::window::choose(flight, params.window_s)
 }
 
 /// What the cue did at one rig sample.
@@ -319,6 +286,11 @@ pub struct Cue {
     /// The limit that bound the cue at a slightly larger scale, as the pipeline words
     /// it, and the stretch of rig time it broke over (s).
     pub bound_by: Option<(String, f64, f64)>,
+    /// The flight window played and how it was chosen.
+    pub window: Window,
+    /// The taper's length at each edge, in rig time (s): the cue is whole between
+    /// `taper_rig_s` and the profile's duration less it.
+    pub taper_rig_s: f64,
 }
 
 /// Rocket body axes (x along the axis) to plate axes (z up): (x, y, z) → (z, x, y), so
@@ -347,13 +319,12 @@ fn washout(
 ) -> (Profile, Vec<CueSample>) {
     let g = STANDARD_GRAVITY;
     let fs = 1.0 / dt_s;
-    let [start, end] = params.window_s.unwrap_or([
-        flight.time_s[0],
-        *flight.time_s.last().expect("at least two rows"),
-    ]);
+    let window = window(flight, params);
+    let (start, end) = (window.start_s, window.end_s);
     // A whole number of the card's intervals, so that its last point ends the profile.
     let duration =
         ((end - start) * params.time_scale / contour_interval_s).floor() * contour_interval_s;
+    let taper = taper_rig_s(params, duration);
     let n = (duration / dt_s).round() as usize + 1;
     let mut hp2 =
         [Filter::high_pass_2(fs, params.translational_hp_hz, params.translational_damping); 3];
@@ -374,8 +345,9 @@ fn washout(
                 .filter(|x| x.is_nan())
                 .for_each(|x| *x = 0.0);
         }
-        let f = plate_from_sensor * rocket_to_plate(&f_body) - Vector3::new(0.0, 0.0, g);
-        let w = plate_from_sensor * rocket_to_plate(&w_body);
+        let fade = taper_weight(t, duration, taper);
+        let f = (plate_from_sensor * rocket_to_plate(&f_body) - Vector3::new(0.0, 0.0, g)) * fade;
+        let w = plate_from_sensor * rocket_to_plate(&w_body) * fade;
         let mut sample = CueSample {
             time_s: t,
             flight_time_s: flight_t,
@@ -514,11 +486,14 @@ pub fn cue(
     };
     let (profile, samples, broken) = check(1.0)?;
     if broken.is_none() {
+        let taper_rig_s = taper_rig_s(params, profile.duration_s);
         return Ok(Cue {
             profile,
             samples,
             scale: 1.0,
             bound_by: None,
+            window: window(flight, params),
+            taper_rig_s,
         });
     }
     // Bisection on the scale, keeping the best cue that passed; scale 0 is the rig at
@@ -550,12 +525,21 @@ pub fn cue(
             }
         },
     };
+    let taper_rig_s = taper_rig_s(params, profile.duration_s);
     Ok(Cue {
         profile,
         samples,
         scale: ok,
         bound_by: bound,
+        window: window(flight, params),
+        taper_rig_s,
     })
+}
+
+/// The taper's length in rig time for a cue `duration_s` long: `cueing.taper_s` at the
+/// time scale, at most half the cue.
+fn taper_rig_s(params: &Params, duration_s: f64) -> f64 {
+    (params.taper_s * params.time_scale).min(0.5 * duration_s)
 }
 
 /// Refuses a window the flight does not cover, or one too short to play: at least one
@@ -570,19 +554,23 @@ fn check_window(
         flight.time_s[0],
         *flight.time_s.last().expect("at least two rows"),
     );
-    let Some([start, end]) = params.window_s else {
-        return flight.check_window(first, last, params.zero_missing_rates);
+    let window = window(flight, params);
+    let (start, end) = (window.start_s, window.end_s);
+    let named = if window.from_key {
+        window.chosen.clone()
+    } else {
+        format!("the window [{start}, {end}] {}", window.chosen)
     };
     if start < first || end > last {
         return Err(format!(
-            "cueing.window_s = [{start}, {end}]: expected a window inside the flight, which runs from {first} s to {last} s"
+            "{named}: expected a window inside the flight, which runs from {first} s to {last} s"
         ));
     }
     let rig_s = (end - start) * params.time_scale;
     let shortest_s = contour_interval_s.max((profile::MIN_SAMPLES - 1) as f64 * dt_s);
     if rig_s < shortest_s {
         return Err(format!(
-            "cueing.window_s = [{start}, {end}]: {:.3} ms of rig time (at time_scale {}); expected at least {:.3} ms, one of the card's intervals",
+            "{named}: {:.3} ms of rig time (at time_scale {}); expected at least {:.3} ms, one of the card's intervals",
             rig_s * 1e3,
             params.time_scale,
             shortest_s * 1e3

@@ -52,12 +52,14 @@
 
 pub mod cueing;
 
+mod filters;
 mod openrocket;
 mod plain;
 mod reading;
 mod rocketpy;
 mod sensors;
 mod table;
+pub mod window;
 
 pub use reading::{
     BOOST_G, BOOST_S, FlightError, Format, Gap, PAD_S, PAD_TOLERANCE, RepeatedTimes, RocketAxis,

@@ -212,6 +212,8 @@ pub fn rehearsal_json(r: &crate::rehearse::Rehearsal, base: &Scenario) -> Value 
             },
         },
         "window": {
+            "window_chosen": r.cue.window.chosen,
+            "taper_s": r.cue.taper_rig_s,
             "flight_start_s": start,
             "flight_end_s": start + r.cue.profile.duration_s / base.cueing.time_scale,
             "rig_duration_s": r.cue.profile.duration_s,

@@ -97,7 +97,8 @@ pub fn run(
             [f.x, f.y, f.z, w.x, w.y, w.z]
         })
         .collect();
-    let axes = axis_rehearsals(&study, &flight_signal, &mount, params);
+    let whole = |t: f64| cueing::taper_weight(t, cue.profile.duration_s, cue.taper_rig_s) == 1.0;
+    let axes = axis_rehearsals(&study, &flight_signal, &mount, params, &whole);
     let bounds = bounds(&cue, params);
     let end = start + cue.profile.duration_s / params.time_scale;
     let events = flight
@@ -121,22 +122,30 @@ pub fn run(
 }
 
 /// Per sensor axis, the rig's record (less its reading at rest) against the flight's
-/// signal (less the pad's 1 g) and against the cue at the sensor.
+/// signal (less the pad's 1 g) and against the cue at the sensor, over the DAQ samples
+/// at the rig times `whole` admits (where the cue's taper is 1).
 fn axis_rehearsals(
     study: &Study,
     flight_signal: &[[f64; 6]],
     mount: &Rotation3<f64>,
     params: &cueing::Params,
+    whole: &dyn Fn(f64) -> bool,
 ) -> Vec<AxisRehearsal> {
     let pad = mount.transpose() * Vector3::new(0.0, 0.0, STANDARD_GRAVITY);
     let rest = study.static_reading;
+    let inside: Vec<usize> = (0..study.rows.len())
+        .filter(|&k| whole(study.rows[k].time_s))
+        .collect();
     (0..6)
         .map(|c| {
-            let fl: Vec<f64> = flight_signal
+            let fl: Vec<f64> = inside
                 .iter()
-                .map(|v| v[c] - if c < 3 { pad[c] } else { 0.0 })
+                .map(|&k| flight_signal[k][c] - if c < 3 { pad[c] } else { 0.0 })
                 .collect();
-            let rig: Vec<f64> = study.rows.iter().map(|r| r.recorded[c] - rest[c]).collect();
+            let rig: Vec<f64> = inside
+                .iter()
+                .map(|&k| study.rows[k].recorded[c] - rest[c])
+                .collect();
             let tolerance = if c < 3 {
                 params.follow_tolerance_m_s2
             } else {
@@ -151,7 +160,10 @@ fn axis_rehearsals(
             let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             // A flight signal this small is no signal (m/s² or rad/s).
             const NO_SIGNAL: f64 = 1e-9;
-            let cue: Vec<f64> = study.rows.iter().map(|r| r.physics[c] - rest[c]).collect();
+            let cue: Vec<f64> = inside
+                .iter()
+                .map(|&k| study.rows[k].physics[c] - rest[c])
+                .collect();
             let mc = mean(&cue);
             let cov_cue: f64 = cue.iter().zip(&rig).map(|(a, b)| (a - mc) * (b - mr)).sum();
             AxisRehearsal {
