@@ -467,16 +467,23 @@ fn rehearse_refuses_a_bad_flight_naming_the_line() {
 #[test]
 fn a_closed_pipe_ends_twin_without_a_panic() {
     use std::io::Read;
+    use std::os::fd::FromRawFd;
     use std::os::unix::process::ExitStatusExt;
     use std::process::Stdio;
+    // A pipe whose reading end is closed before twin starts, so that its first write
+    // meets the closed pipe whatever the timing (closing it after the spawn raced the
+    // child's write, which then went into the pipe's buffer).
+    let mut fds = [0; 2];
+    assert_eq!(unsafe { libc::pipe(fds.as_mut_ptr()) }, 0);
+    unsafe { libc::close(fds[0]) };
+    let write_end = unsafe { std::os::fd::OwnedFd::from_raw_fd(fds[1]) };
     let mut child = Command::new(env!("CARGO_BIN_EXE_twin"))
         .args(["ik", "--pose", "100,0,0,0,0,0"])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(Stdio::piped())
+        .stdout(Stdio::from(write_end))
         .stderr(Stdio::piped())
         .spawn()
         .expect("the twin binary runs");
-    drop(child.stdout.take());
     let mut err = String::new();
     child
         .stderr

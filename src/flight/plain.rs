@@ -63,16 +63,7 @@ pub(super) fn check_pad(
     if along >= (1.0 - PAD_TOLERANCE) * mean.norm() {
         return Ok(());
     }
-    let (index, value) = mean
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-        .map(|(i, v)| (i, *v))
-        .unwrap_or((0, 0.0));
-    let found = RocketAxis {
-        index,
-        sign: value.signum(),
-    };
+    let (found, value) = dominant_axis(&mean);
     Err(fail(format!(
         "the pad reading ({rest}) is {:.3} g on {found}, {:.3} g on the axis declared along the rocket ({axis}); declare the rocket's axis with --rocket-axis {}",
         value.abs() / g,
@@ -109,16 +100,7 @@ pub(super) fn check_boost(
     if axis.sign * mean[axis.index] > 0.0 {
         return Ok(());
     }
-    let (index, value) = mean
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-        .map(|(i, v)| (i, *v))
-        .unwrap_or((0, 0.0));
-    let on = RocketAxis {
-        index,
-        sign: value.signum(),
-    };
+    let (on, value) = dominant_axis(&mean);
     Err(FlightError::At {
         path: table.path.clone(),
         line: table.rows[first].line,
@@ -129,4 +111,16 @@ pub(super) fn check_boost(
             super::rocketpy::EXPORT_HINT
         ),
     })
+}
+
+/// The axis a vector points along most, signed, and its component there.
+fn dominant_axis(v: &Vector3<f64>) -> (RocketAxis, f64) {
+    let index = v.iamax();
+    (
+        RocketAxis {
+            index,
+            sign: v[index].signum(),
+        },
+        v[index],
+    )
 }

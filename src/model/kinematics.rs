@@ -292,19 +292,30 @@ pub fn check_limits(model: &RigModel, state: &JointState) -> Result<(), Kinemati
             (&leg.passive, state.passive_rad[i], "rad"),
         ];
         for (limit, value, unit) in checks {
-            if !(limit.lower..=limit.upper).contains(&value) {
-                return Err(KinematicsError::JointLimit {
-                    leg: i + 1,
-                    joint: limit.joint.clone(),
-                    value,
-                    lower: limit.lower,
-                    upper: limit.upper,
-                    unit,
-                });
-            }
+            within(i, limit, value, unit)?;
         }
     }
     Ok(())
+}
+
+/// `value` (in `unit`) of leg `i`'s joint against its `limit`.
+fn within(
+    i: usize,
+    limit: &JointLimit,
+    value: f64,
+    unit: &'static str,
+) -> Result<(), KinematicsError> {
+    if (limit.lower..=limit.upper).contains(&value) {
+        return Ok(());
+    }
+    Err(KinematicsError::JointLimit {
+        leg: i + 1,
+        joint: limit.joint.clone(),
+        value,
+        lower: limit.lower,
+        upper: limit.upper,
+        unit,
+    })
 }
 
 /// Checks the six actuated joint values `q` (leg lengths (m), then θ (rad), the order
@@ -313,21 +324,8 @@ pub fn check_limits(model: &RigModel, state: &JointState) -> Result<(), Kinemati
 pub fn check_actuated(model: &RigModel, q: &nalgebra::Vector6<f64>) -> Result<(), KinematicsError> {
     for (i, leg) in model.legs.iter().enumerate() {
         let change = q[i] - model.geometry.legs[i].home_length_m;
-        for (limit, value, unit) in [
-            (&leg.prismatic, change, "m"),
-            (&leg.active, q[3 + i], "rad"),
-        ] {
-            if !(limit.lower..=limit.upper).contains(&value) {
-                return Err(KinematicsError::JointLimit {
-                    leg: i + 1,
-                    joint: limit.joint.clone(),
-                    value,
-                    lower: limit.lower,
-                    upper: limit.upper,
-                    unit,
-                });
-            }
-        }
+        within(i, &leg.prismatic, change, "m")?;
+        within(i, &leg.active, q[3 + i], "rad")?;
     }
     Ok(())
 }
