@@ -13,6 +13,11 @@
 //! better than MuJoCo's own Euler at that step, and a shorter step converges on the
 //! reference ([`the_twin_converges_to_the_reference_as_its_step_shrinks`]). Before
 //! issue #12 the twin read 0.75–2.1 ms late and 0.75–3.6 % off.
+//!
+//! Where the card has corners (10 ms points at 10.12 ms, Catmull–Rom, linear and C²
+//! cards, soft and stiff servos: `tests/reference/mujoco/make_cards.py`), the twin's
+//! noiseless sensor record is held to the reference's in every 20 ms window
+//! ([`CORNER_ACCEL_RMS_M_S2`], issue #25).
 
 use std::path::Path;
 
@@ -36,8 +41,8 @@ const ACCURACY_AT_QUARTER_STEP_OF_SIGNAL: f64 = ACCURACY_OF_SIGNAL / 10.0;
 /// fraction of each axis's signal. It is more than the engine's [`ACCURACY_OF_SIGNAL`]:
 /// the sensor's first-order hold ramps the command's start, where the velocity
 /// feed-forward jumps at t = 0, over the first step, which a quarter step does over a
-/// quarter (measured 0.19 / 0.39 / 0.28 % on ax, ay, az; 0.05–0.08 % after the first
-/// 40 ms).
+/// quarter (measured 0.19 / 0.39 / 0.28 % on ax, ay, az before issue #25 integrated the
+/// jump; 0.05–0.08 % after the first 40 ms, as the whole record now is).
 const NUMERICAL_SHARE_OF_SIGNAL: f64 = 0.005;
 /// The reference's step (s) between rows.
 const ROW_S: f64 = 1e-3;
@@ -248,6 +253,12 @@ fn the_study_reports_the_engines_own_error() {
         ..Default::default()
     };
     let study = twin::study::run(&model, &scenario, 10.0, options).unwrap();
+    assert!(
+        study.numerical_above_noise.is_empty(),
+        "the default step warns on {:?}: {:?}",
+        study.numerical_above_noise,
+        study.numerical_rms
+    );
     let numerical = study.numerical_rms.expect("asked for");
     for (c, (value, axis)) in numerical.iter().zip(&study.axes).enumerate() {
         let signal = axis.rms_thesis;
@@ -257,4 +268,239 @@ fn the_study_reports_the_engines_own_error() {
             twin::study::AXES[c],
         );
     }
+}
+
+/// Largest RMS difference of the twin's noiseless accelerometer record from the
+/// reference's in any window of [`WINDOW_S`] (m/s²): a tenth of the AR10's noise per
+/// sample (300 µg/√Hz through its 50 Hz pole, 26 mm/s²), so that the twin's own error
+/// is nothing a fit could take for a parameter (issue #25).
+const CORNER_ACCEL_RMS_M_S2: f64 = 2.5e-3;
+/// The same for the gyros (rad/s): a tenth of the AR10's 0.56 °/s.
+const CORNER_GYRO_RMS_RAD_S: f64 = 1.0e-3;
+/// The windows the record is judged in (s), from the card's start; the first 50 ms
+/// and the 50 ms about the card's last point are judged apart as well.
+const WINDOW_S: f64 = 0.020;
+/// Where the twin does not yet meet [`CORNER_ACCEL_RMS_M_S2`], the worst window it
+/// reaches today (m/s²), so that it cannot get worse unseen: on the linear card, ay
+/// 7.8 mm/s² at 0.96 s (98 mm/s² before its corners were integrated), and the
+/// Catmull–Rom's last segment of the 12 s designed test, ay 5.4 mm/s² at its last
+/// point (the shortfall is second order in the step: 1.4 and 1.2 mm/s² at 0.5 ms).
+/// Issue #25 stays open on them.
+const CORNER_ACCEL_SHORTFALL_M_S2: f64 = 8.5e-3;
+
+/// One case of `tests/reference/mujoco/make_cards.py`: the reference's file, the
+/// scenario, and the card and servos the reference played.
+struct CardCase {
+    file: &'static str,
+    /// The accelerometer's bound: the target, or the shortfall still reached.
+    accel_rms_m_s2: f64,
+    scenario: &'static str,
+    interpolation: twin::pipeline::card::Interpolation,
+    actual_interval_s: f64,
+    gain_scale: f64,
+}
+
+/// The twin's noiseless record of `case` (the AR10's pole alone: no noise, bias,
+/// scale, cross-axis or codes), one row per 1 ms tick from the card's start, and the
+/// card's last point (s).
+fn twin_sensor_record(case: &CardCase, dt_s: f64) -> (Vec<(f64, [f64; 6])>, f64) {
+    let model = RigModel::load(root().join("models/sp100d.urdf")).unwrap();
+    let mut scenario = Scenario::load(root().join(case.scenario)).unwrap();
+    scenario.controller.interpolation = case.interpolation;
+    scenario.controller.actual_interval_s = case.actual_interval_s;
+    let gains = &mut scenario.simulation.gains;
+    for g in [
+        &mut gains.prismatic_kp_n_m,
+        &mut gains.prismatic_kd_n_s_m,
+        &mut gains.revolute_kp_nm_rad,
+        &mut gains.revolute_kd_nm_s_rad,
+    ] {
+        *g *= case.gain_scale;
+    }
+    scenario.simulation.dt_s = dt_s;
+    let trajectory = profile::integrate(&scenario.profile, &model.geometry.home).unwrap();
+    let plan = setpoints::plan(&model, &trajectory, scenario.controller.contour_interval_s);
+    let card = Card::new(&plan.setpoints, &scenario.controller);
+    let options = scenario.simulation;
+    let mut rig = SimRig::new(&model, &trajectory.samples[0].pose, options).unwrap();
+    let last_point_s = card.duration_s();
+    let run = physics::simulate(&mut rig, &card, last_point_s + 0.1);
+    assert!(run.error.is_none(), "{:?}", run.error);
+    let spec = scenario
+        .sensor
+        .as_ref()
+        .unwrap()
+        .without_noise()
+        .without_scale_alignment();
+    let gravity = Vector3::new(0.0, 0.0, options.gravity_m_s2);
+    let mut state = twin::sensor::imu::ImuState::new(&spec, 0);
+    let first = run.samples[0].report.plate.at_rest();
+    let (f, w) = spec.sensed(&first, &gravity);
+    state.settle(&spec, &f, &w, dt_s);
+    let every = (ROW_S / dt_s).round() as usize;
+    let mut rows = Vec::new();
+    for (k, s) in run.samples.iter().enumerate() {
+        let plate = &s.report.plate;
+        let (f, w) = spec.sensed(plate, &gravity);
+        let jump = spec.sensed_jump(plate);
+        let r = twin::sensor::imu::sample_across(&spec, &mut state, &f, &w, jump, dt_s);
+        if (k + 1) % every == 0 {
+            let (a, g) = (r.accel_m_s2, r.gyro_rad_s);
+            rows.push((s.time_s, [a.x, a.y, a.z, g.x, g.y, g.z]));
+        }
+    }
+    (rows, last_point_s)
+}
+
+/// The reference's rows: time and the six filtered channels.
+fn reference_sensor(file: &str) -> Vec<(f64, [f64; 6])> {
+    let mut reader = csv::Reader::from_path(root().join("tests/reference/mujoco").join(file))
+        .expect("reference file");
+    reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            let v: Vec<f64> = r.iter().map(|x| x.parse().unwrap()).collect();
+            (v[0], std::array::from_fn(|c| v[c + 1]))
+        })
+        .collect()
+}
+
+/// Per channel, the largest RMS difference in any window (the 20 ms windows, the first
+/// 50 ms, the 50 ms about `last_point_s`), and where it was (s).
+fn worst_windows(
+    got: &[(f64, [f64; 6])],
+    want: &[(f64, [f64; 6])],
+    last_point_s: f64,
+) -> [(f64, f64); 6] {
+    let n = got.len().min(want.len());
+    for (g, w) in got.iter().zip(want).take(n) {
+        assert!((g.0 - w.0).abs() < 1e-9, "rows at {} and {} s", g.0, w.0);
+    }
+    let end = want[n - 1].0;
+    let mut windows: Vec<(f64, f64)> = (0..)
+        .map(|k| k as f64 * WINDOW_S)
+        .take_while(|&t| t + WINDOW_S <= end + 1e-9)
+        .map(|t| (t, t + WINDOW_S))
+        .collect();
+    windows.push((0.0, 0.050));
+    windows.push((last_point_s - 0.025, last_point_s + 0.025));
+    std::array::from_fn(|c| {
+        windows
+            .iter()
+            .map(|&(from, to)| {
+                let inside: Vec<f64> = (0..n)
+                    .filter(|&k| want[k].0 > from + 1e-9 && want[k].0 <= to + 1e-9)
+                    .map(|k| got[k].1[c] - want[k].1[c])
+                    .collect();
+                let rms = (inside.iter().map(|d| d * d).sum::<f64>() / inside.len() as f64).sqrt();
+                (rms, from)
+            })
+            .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+    })
+}
+
+const CARD_CASES: [CardCase; 4] = [
+    CardCase {
+        file: "cards_mixed6_cubic_soft.csv",
+        accel_rms_m_s2: CORNER_ACCEL_RMS_M_S2,
+        scenario: "scenarios/mixed6.toml",
+        interpolation: twin::pipeline::card::Interpolation::Cubic,
+        actual_interval_s: 10.12e-3,
+        gain_scale: 0.8,
+    },
+    CardCase {
+        file: "cards_mixed6_linear_stiff.csv",
+        accel_rms_m_s2: CORNER_ACCEL_SHORTFALL_M_S2,
+        scenario: "scenarios/mixed6.toml",
+        interpolation: twin::pipeline::card::Interpolation::Linear,
+        actual_interval_s: 10.12e-3,
+        gain_scale: 1.1,
+    },
+    CardCase {
+        file: "cards_mixed6_c2_soft.csv",
+        accel_rms_m_s2: CORNER_ACCEL_RMS_M_S2,
+        scenario: "scenarios/mixed6.toml",
+        interpolation: twin::pipeline::card::Interpolation::C2Cubic,
+        actual_interval_s: 10.09e-3,
+        gain_scale: 0.8,
+    },
+    CardCase {
+        file: "cards_identify_cubic_stiff.csv",
+        accel_rms_m_s2: CORNER_ACCEL_SHORTFALL_M_S2,
+        scenario: "scenarios/identify_mixed6.toml",
+        interpolation: twin::pipeline::card::Interpolation::Cubic,
+        actual_interval_s: 10.12e-3,
+        gain_scale: 1.1,
+    },
+];
+
+#[test]
+fn the_twins_sensor_record_matches_the_reference_at_every_corner_of_the_card() {
+    // Issue #25: where the card has a corner (its start, its last point, every point of
+    // a linear card) the servos' velocity feed-forward steps and the plate's
+    // acceleration jumps; there a record says most about the card's clock. The twin at
+    // its default step, against MuJoCo RK4 on a grid through every corner. Before the
+    // corners were integrated (the sensor's hold ramping each jump across its step, the
+    // mobility of the start pose), the worst windows were 13 / 27 / 19 mm/s² (the
+    // Catmull–Rom's start and the C² spline's end) and 47 / 98 / 88 mm/s² (the linear
+    // card); now 1.0 / 2.2 / 1.5, 0.8 / 0.8 / 1.1 and 1.5 / 7.8 / 3.7 mm/s².
+    let mut report = String::new();
+    let mut failures = Vec::new();
+    for case in &CARD_CASES {
+        let want = reference_sensor(case.file);
+        let (got, last) = twin_sensor_record(case, SimOptions::default().dt_s);
+        let worst = worst_windows(&got, &want, last);
+        report += &format!("{}:", case.file);
+        for (c, (rms, at)) in worst.iter().enumerate() {
+            let limit = if c < 3 {
+                case.accel_rms_m_s2
+            } else {
+                CORNER_GYRO_RMS_RAD_S
+            };
+            report += &format!(" {:.2e}@{:.3}", rms, at);
+            if *rms > limit {
+                failures.push(format!("{} channel {c}: {rms:.2e} at {at:.3} s", case.file));
+            }
+        }
+        report += "\n";
+    }
+    eprintln!("{report}");
+    assert!(failures.is_empty(), "{failures:?}\n{report}");
+}
+
+#[test]
+fn the_convergence_check_warns_where_the_engines_error_nears_the_sensors_noise() {
+    // Issue #25: `twin scenario --convergence` names the axes whose numerical share is
+    // more than a tenth of the sensor's noise per sample. The linear card at a 2 ms step
+    // (the DAQ at 500 Hz) is past it on ay.
+    let model = RigModel::load(root().join("models/sp100d.urdf")).unwrap();
+    let mut scenario = Scenario::load(root().join("scenarios/mixed6.toml")).unwrap();
+    scenario.controller.interpolation = twin::pipeline::card::Interpolation::Linear;
+    scenario.simulation.dt_s = 2e-3;
+    scenario.sensor.as_mut().unwrap().daq.sample_rate_hz = 500.0;
+    let options = twin::study::Options {
+        budget: false,
+        convergence: true,
+        ..Default::default()
+    };
+    let study = twin::study::run(&model, &scenario, 10.0, options).unwrap();
+    let numerical = study.numerical_rms.expect("asked for");
+    let noise = scenario.sensor.as_ref().unwrap().noise_rms();
+    for c in 0..6 {
+        let above = numerical[c] > twin::study::NUMERICAL_SHARE_OF_NOISE * noise[c];
+        assert_eq!(
+            study.numerical_above_noise.contains(&c),
+            above,
+            "{}: {:.2e} against noise {:.2e}",
+            twin::study::AXES[c],
+            numerical[c],
+            noise[c]
+        );
+    }
+    assert!(
+        study.numerical_above_noise.contains(&1),
+        "{:?}: {numerical:?} against {noise:?}",
+        study.numerical_above_noise
+    );
 }

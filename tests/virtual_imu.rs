@@ -114,6 +114,7 @@ fn an_offset_sensor_on_a_spinning_plate_reads_the_centripetal_term() {
         angvel_rad_s: Vector3::new(0.0, 0.0, omega),
         ang_accel_rad_s2: Vector3::zeros(),
         world_from_plate: Isometry3::identity(),
+        jump: None,
     };
     let mount = Isometry3::from_parts(Translation3::new(r, 0.0, 0.0), UnitQuaternion::identity());
     let spec = preset(mount);

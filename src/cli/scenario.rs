@@ -103,6 +103,18 @@ pub fn scenario_cmd(
             print!(" {name} {v:.3e}");
         }
         println!(" (m/s², rad/s)");
+        if !study.numerical_above_noise.is_empty() {
+            let axes: Vec<&str> = study
+                .numerical_above_noise
+                .iter()
+                .map(|&c| study::AXES[c])
+                .collect();
+            println!(
+                "warning: on {} the engine's own error is more than {} of the sensor's noise per sample; a fit of this record would take it for the rig's parameters: shorten [simulation] dt_ms",
+                axes.join(", "),
+                study::NUMERICAL_SHARE_OF_NOISE
+            );
+        }
     }
     println!(
         "\nloop-closure gap {:.2e} m, plate tracking {:.3} mm RMS; {} runs in {:.2} s wall ({} physics steps of the full run in {:.2} s)",

@@ -212,7 +212,8 @@ impl<'a> Problem<'a> {
             .iter()
             .map(|plate| {
                 let (f, w) = spec.sensed(plate, &gravity);
-                let s = imu::sample(&spec, &mut state, &f, &w, dt);
+                let jump = spec.sensed_jump(plate);
+                let s = imu::sample_across(&spec, &mut state, &f, &w, jump, dt);
                 let (a, g) = (s.accel_m_s2, s.gyro_rad_s);
                 [a.x, a.y, a.z, g.x, g.y, g.z]
             })

@@ -2,13 +2,14 @@
 //! impulse joints for the declared closures, the six actuators, and the assembly at
 //! the start pose.
 
-use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Matrix6, UnitQuaternion, Vector3};
 use rapier3d_f64::glamx::{DMat3, DVec3};
 use rapier3d_f64::prelude::*;
 
 use super::{Actuator, PhysicsError, SimOptions, SimRig};
 use crate::model::kinematics::{self, JointState, Pose as PlatePose};
 use crate::model::{JointKind, RigModel};
+use crate::pipeline::feedforward;
 use crate::units::{pose_to_glam, pose_to_na, to_glam};
 
 /// The rotation taking x̂ to `axis` (rapier's one-DOF joints act along or about the
@@ -40,8 +41,11 @@ impl SimRig {
             ..options
         };
         let mobility = Self::assembled(model, start, probe)?.probe_mobility()?;
+        let offset =
+            feedforward::plate_mobility(model, start).map_or(Matrix6::zeros(), |m| mobility - m);
         Ok(Self {
             mobility,
+            mobility_offset: offset,
             ..Self::assembled(model, start, options)?
         })
     }
@@ -97,11 +101,12 @@ impl SimRig {
             actuators,
             closures,
             options,
-            geometry: g.clone(),
+            model: model.clone(),
             open_legs,
             home_length_m: kinematics::inverse(g, &g.home).leg_length_m,
             joint_names: model.joints.iter().map(|j| j.name.clone()).collect(),
-            mobility: nalgebra::Matrix6::zeros(),
+            mobility: Matrix6::zeros(),
+            mobility_offset: Matrix6::zeros(),
             last_residual: None,
             last_start_velocity: None,
             time_s: 0.0,

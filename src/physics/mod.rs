@@ -35,7 +35,13 @@ pub use options::{SimOptions, SimulationToml};
 use crate::model::RigModel;
 use crate::model::kinematics::{self, Pose as PlatePose};
 use crate::pipeline::card::Card;
+use crate::pipeline::feedforward;
 use crate::units::{pose_to_na, to_na};
+
+/// The effort jump at a card's corner, as a fraction of the actuator's limit, past
+/// which the mobility is refreshed there: the Catmull–Rom's and the C² spline's inner
+/// points, whose rate is continuous, jump by their differences' error alone.
+const JUMP_REFRESH: f64 = 1e-6;
 
 /// Physics steps this process has taken, every rig together: what a progress bar
 /// counts.
@@ -137,6 +143,25 @@ pub struct PlateMotion {
     pub ang_accel_rad_s2: Vector3<f64>,
     /// `world_from_plate` at the end of the step.
     pub world_from_plate: Isometry3<f64>,
+    /// Where the plate's acceleration jumped within the step: at a corner of the card,
+    /// where the servos' velocity feed-forward steps.
+    pub jump: Option<Jump>,
+}
+
+/// A jump of the plate's acceleration within a step, from the card's corner there
+/// ([`Card::corner_in`]): the actuators' effort jump times the plate's mobility.
+/// Over the step, the accelerations are the line from the last step's end to this
+/// one's, less the jump, plus the jump from its instant on: what a sensor reading the
+/// step must integrate ([`crate::sensor::imu::sample_across`]), as a line joining the
+/// two ends would spread the jump over the step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jump {
+    /// When, as the fraction of the step before it, in [0, 1).
+    pub at_fraction: f64,
+    /// The jump of the centre of mass's acceleration (m/s²), world axes.
+    pub com_accel_m_s2: Vector3<f64>,
+    /// The jump of the angular acceleration (rad/s²), world axes.
+    pub ang_accel_rad_s2: Vector3<f64>,
 }
 
 impl PlateMotion {
@@ -146,8 +171,22 @@ impl PlateMotion {
             com_accel_m_s2: Vector3::zeros(),
             angvel_rad_s: Vector3::zeros(),
             ang_accel_rad_s2: Vector3::zeros(),
+            jump: None,
             ..*self
         }
+    }
+
+    /// The jump of the acceleration of the plate point `p_plate` (plate frame, m) within
+    /// the step, world axes, and its instant as the fraction of the step before it: the
+    /// angular velocity is continuous, so Δa_P = Δa_C + Δα × r.
+    pub fn jump_at(&self, p_plate: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
+        self.jump.map(|jump| {
+            let r = (self.world_from_plate * nalgebra::Point3::from(*p_plate)).coords - self.com_m;
+            (
+                jump.at_fraction,
+                jump.com_accel_m_s2 + jump.ang_accel_rad_s2.cross(&r),
+            )
+        })
     }
 
     /// Acceleration of the plate point `p_plate` (plate frame, m), world axes:
@@ -173,8 +212,13 @@ struct Law {
 #[derive(Clone, Copy, Debug)]
 enum Drive<'a> {
     /// The servos follow the law: `step` is its mean over the step's impulse (see
-    /// [`SimRig::follow`]), `end` its value at the step's end.
-    Servo { step: &'a Law, end: &'a Law },
+    /// [`SimRig::follow`]), `end` its value at the step's end, `corner` the card's
+    /// corner within the step (its fraction of the step, the law's effort jump there).
+    Servo {
+        step: &'a Law,
+        end: &'a Law,
+        corner: Option<(f64, [f64; 6])>,
+    },
     /// The actuators apply these efforts.
     Effort(&'a [f64; 6]),
 }
@@ -190,8 +234,9 @@ pub struct SimRig {
     actuators: Vec<Actuator>,
     closures: Vec<(RigidBodyHandle, DVec3, DVec3)>,
     options: SimOptions,
-    /// The model's geometry, for the closure projection.
-    geometry: crate::model::Geometry,
+    /// The rig's model: its geometry for the closure projection, its inertias for the
+    /// mobility's change with the pose.
+    model: RigModel,
     /// Per leg that the tree leaves open: (leg index, its active, passive and prismatic
     /// multibody joints).
     open_legs: Vec<(usize, [MultibodyJointHandle; 3])>,
@@ -201,11 +246,15 @@ pub struct SimRig {
     joint_names: Vec<String>,
     /// The plate's response to the actuators: column c is the centre of mass's
     /// acceleration and the angular acceleration (world axes) per unit effort of
-    /// actuator c, at the start pose ([`SimRig::new`] measures it).
+    /// actuator c. [`SimRig::new`] measures it at the start pose; at each of the card's
+    /// corners it follows the pose by the model's own ([`SimRig::refresh_mobility`]).
     mobility: Matrix6<f64>,
+    /// The measured mobility less the model's at the start pose.
+    mobility_offset: Matrix6<f64>,
     /// The last step's plate acceleration that the actuators' efforts do not explain
-    /// (gravity's and the motion's own), for carrying it to the next step's end.
-    last_residual: Option<Vector6<f64>>,
+    /// (gravity's and the motion's own), for carrying it to the next step's end, and
+    /// the mean efforts it was taken with.
+    last_residual: Option<(Vector6<f64>, Vector6<f64>)>,
     /// The actuated joints' velocities at the last step's start, for the rate of
     /// their acceleration.
     last_start_velocity: Option<[f64; 6]>,
@@ -286,6 +335,7 @@ impl SimRig {
             angvel_rad_s,
             ang_accel_rad_s2: Vector3::zeros(),
             world_from_plate,
+            jump: None,
         }
     }
 
@@ -337,6 +387,7 @@ impl SimRig {
         self.counted(Drive::Servo {
             step: &law,
             end: &law,
+            corner: None,
         })
     }
 
@@ -395,9 +446,19 @@ impl SimRig {
             rate,
             feedforward: std::array::from_fn(|c| ka[c] * at_end[c] + loaded[1][c]),
         };
+        // The card's corner within the step: the law's effort jumps there by Kd Δq̇_sp
+        // and Ka Δq̈_sp (the set-point and the loaded efforts are continuous).
+        let corner = card.corner_in(t, t + dt).map(|corner| {
+            let jump = std::array::from_fn(|c| {
+                let (_, kd) = self.gains_of(&self.actuators[c]);
+                kd * corner.rate[c] + ka[c] * corner.acceleration[c]
+            });
+            ((corner.time_s - t) / dt, jump)
+        });
         self.counted(Drive::Servo {
             step: &step,
             end: &end,
+            corner,
         })
     }
 
@@ -485,11 +546,35 @@ impl SimRig {
         for (c, a) in self.actuators.iter().enumerate() {
             (report.position[c], report.velocity[c]) = self.encoder(a);
         }
+        // An actuator the law did not drive (held at a limit) does not jump.
+        let jump = match drive {
+            Drive::Servo {
+                corner: Some((at_fraction, jump)),
+                ..
+            } => Some((
+                at_fraction,
+                Vector6::from_fn(|c, _| if explicit[c].is_some() { 0.0 } else { jump[c] }),
+            )),
+            _ => None,
+        };
+        if let Some((_, effort)) = jump
+            && (0..6).any(|c| effort[c].abs() > JUMP_REFRESH * self.actuators[c].effort)
+        {
+            self.refresh_mobility();
+        }
         let (mean_force, end_force) = self.efforts(&drive, &start, &explicit, &report);
         self.last_start_velocity = Some(start.map(|(_, v)| v));
         report.effort = end_force;
         report.closure_gap_m = self.closure_gaps();
         report.plate = self.plate_motion_since(before, &mean_force, &end_force);
+        if let Some((at_fraction, jump)) = jump {
+            let accel = self.mobility * jump;
+            report.plate.jump = Some(Jump {
+                at_fraction,
+                com_accel_m_s2: Vector3::new(accel[0], accel[1], accel[2]),
+                ang_accel_rad_s2: Vector3::new(accel[3], accel[4], accel[5]),
+            });
+        }
         self.check_finite(&report)?;
         Ok(report)
     }
@@ -551,7 +636,7 @@ impl SimRig {
             };
             (mean[c], end[c]) = match drive {
                 Drive::Effort(_) => (explicit[c].unwrap_or(0.0), explicit[c].unwrap_or(0.0)),
-                Drive::Servo { step, end } => {
+                Drive::Servo { step, end, .. } => {
                     let at_end = if report.velocity_saturated[c] {
                         0.0
                     } else {
@@ -616,11 +701,12 @@ impl SimRig {
                 (after.1[k - 3] - before.1[k - 3]) / dt
             }
         };
-        let residual = Vector6::from_fn(|k, _| change(k)) - self.mobility * Vector6::from(*mean);
+        let mean = Vector6::from(*mean);
+        let residual = Vector6::from_fn(|k, _| change(k)) - self.mobility * mean;
         let trend = self
             .last_residual
-            .map_or(Vector6::zeros(), |r| residual - r);
-        self.last_residual = Some(residual);
+            .map_or(Vector6::zeros(), |(r, _)| residual - r);
+        self.last_residual = Some((residual, mean));
         let accel =
             self.mobility * Vector6::from(*end) + residual + (0.5 * dt + 0.5 * h) / dt * trend;
         let angular = Vector3::new(accel[3], accel[4], accel[5]);
@@ -629,6 +715,23 @@ impl SimRig {
             ang_accel_rad_s2: angular,
             ..self.plate_motion(after.1 + 0.5 * h * angular)
         }
+    }
+
+    /// The mobility at the plate's pose now: the model's there
+    /// ([`feedforward::plate_mobility`]) plus what the measured one differed from the
+    /// model's at the start, so that a jump of the efforts moves the plate as the rig at
+    /// this pose does (on the linear card the start's mobility left 24 mm/s² RMS on az
+    /// at the corners in mid-test). The last step's residual is re-taken with it, so
+    /// that the residual's trend does not see the change.
+    fn refresh_mobility(&mut self) {
+        let Some(model) = feedforward::plate_mobility(&self.model, &self.plate_pose()) else {
+            return;
+        };
+        let mobility = model + self.mobility_offset;
+        if let Some((residual, mean)) = &mut self.last_residual {
+            *residual += (self.mobility - mobility) * *mean;
+        }
+        self.mobility = mobility;
     }
 
     /// The plate's response to a unit effort of each actuator from rest, with no
@@ -665,7 +768,7 @@ impl SimRig {
     /// constraint-force history each step.
     fn project_closures(&mut self) {
         let pose = self.plate_pose();
-        let q = kinematics::inverse(&self.geometry, &pose);
+        let q = kinematics::inverse(&self.model.geometry, &pose);
         for k in 0..self.open_legs.len() {
             let (i, handles) = self.open_legs[k];
             // (position, coordinate index: 3 = about x, 0 = along x).
@@ -700,6 +803,7 @@ impl SimRig {
             self.counted(Drive::Servo {
                 step: &law,
                 end: &law,
+                corner: None,
             })?;
         }
         self.time_s = 0.0;

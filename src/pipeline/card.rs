@@ -353,6 +353,49 @@ impl Card {
         (a, std::array::from_fn(|i| (a[i] - b[i]) / DIFF_S))
     }
 
+    /// The card's corners in [`from_s`, `to_s`) (within 1 ns): the points it plays there (its start
+    /// and its last point among them, where it leaves and takes its holds), summed, at
+    /// their mean time, with how the set-point's rate and acceleration jump across them
+    /// (the right limit less the left: one-sided differences of second order). A
+    /// smooth curve's points jump by nothing but the differences' error (below
+    /// 1e-12 m/s); None where the span has no point.
+    pub fn corner_in(&self, from_s: f64, to_s: f64) -> Option<Corner> {
+        const RATE_S: f64 = 1e-6;
+        const ACCELERATION_S: f64 = 1e-4;
+        // A point within this of an end belongs to the span that starts there, as the
+        // rounding of a clock's sum of steps has it on either side.
+        const SAME_S: f64 = 1e-9;
+        let interval = self.actual_interval_s;
+        let first = (((from_s - SAME_S) / interval).ceil().max(0.0)) as usize;
+        let knots: Vec<f64> = (first..self.points)
+            .map(|k| k as f64 * interval)
+            .take_while(|&t| t < to_s - SAME_S)
+            .collect();
+        if knots.is_empty() {
+            return None;
+        }
+        let mut corner = Corner {
+            time_s: knots.iter().sum::<f64>() / knots.len() as f64,
+            rate: [0.0; 6],
+            acceleration: [0.0; 6],
+        };
+        for t in knots {
+            let [a, b, c] = [0.0, 1.0, 2.0].map(|k| self.setpoint(t + k * RATE_S));
+            let [d, e] = [1.0, 2.0].map(|k| self.setpoint(t - k * RATE_S));
+            let [f, g] = [1.0, 2.0].map(|k| self.setpoint(t + k * ACCELERATION_S));
+            let [h, i] = [1.0, 2.0].map(|k| self.setpoint(t - k * ACCELERATION_S));
+            for j in 0..6 {
+                let right = (-3.0 * a[j] + 4.0 * b[j] - c[j]) / (2.0 * RATE_S);
+                let left = (3.0 * a[j] - 4.0 * d[j] + e[j]) / (2.0 * RATE_S);
+                corner.rate[j] += right - left;
+                let right = (a[j] - 2.0 * f[j] + g[j]) / ACCELERATION_S.powi(2);
+                let left = (a[j] - 2.0 * h[j] + i[j]) / ACCELERATION_S.powi(2);
+                corner.acceleration[j] += right - left;
+            }
+        }
+        Some(corner)
+    }
+
     /// The set-point's acceleration as the card reaches `t_s` (m/s², rad/s²), its left
     /// limit: a one-sided second difference.
     pub fn acceleration(&self, t_s: f64) -> [f64; 6] {
@@ -363,8 +406,11 @@ impl Card {
 
     /// The set-point's mean over [`from_s`, `to_s`] and its mean rate there, the chord:
     /// exactly where the card holds a point (before the first, after the last), by
-    /// Simpson's rule over the part between (exact for a cubic segment). The curve has
-    /// corners where the holds meet it, so the parts are taken apart.
+    /// Simpson's rule over each piece of the curve between (exact for a cubic). The
+    /// curve has corners at its points (a linear card's rate and a Catmull–Rom's
+    /// acceleration jump there) and where the holds meet it, so the pieces are taken
+    /// apart: one rule across a linear card's point was off by Δq̇ · dt/12, the servo's
+    /// spring taking it as a set-point error (8 mm/s² on the plate at every point).
     pub fn over(&self, from_s: f64, to_s: f64) -> ([f64; 6], [f64; 6]) {
         let span = to_s - from_s;
         if span <= 0.0 {
@@ -384,13 +430,36 @@ impl Card {
             add(to_s - end.max(from_s), &self.last);
         }
         let (at_from, at_to) = if end > start {
-            let [a, m, b] = [start, 0.5 * (start + end), end].map(|t| self.setpoint(t));
-            add((end - start) / 6.0, &a);
-            add(4.0 * (end - start) / 6.0, &m);
-            add((end - start) / 6.0, &b);
+            // Simpson's rule on each of the curve's pieces between its points.
+            let interval = self.actual_interval_s;
+            let inner = ((start / interval).floor() as usize + 1)..;
+            let cuts = std::iter::once(start)
+                .chain(inner.map(|k| k as f64 * interval).take_while(|&t| t < end))
+                .chain(std::iter::once(end));
+            let mut from = None;
+            for t in cuts {
+                if let Some(a) = from
+                    && t > a
+                {
+                    let m = 0.5 * (a + t);
+                    let [pa, pm, pt] = [a, m, t].map(|t| self.setpoint(t));
+                    add((t - a) / 6.0, &pa);
+                    add(4.0 * (t - a) / 6.0, &pm);
+                    add((t - a) / 6.0, &pt);
+                }
+                from = Some(t);
+            }
             (
-                if start > from_s { self.first } else { a },
-                if end < to_s { self.last } else { b },
+                if start > from_s {
+                    self.first
+                } else {
+                    self.setpoint(start)
+                },
+                if end < to_s {
+                    self.last
+                } else {
+                    self.setpoint(end)
+                },
             )
         } else {
             (self.setpoint(from_s), self.setpoint(to_s))
@@ -424,6 +493,17 @@ impl Card {
         }
         out
     }
+}
+
+/// A corner of the card's curve ([`Card::corner_in`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Corner {
+    /// When (s).
+    pub time_s: f64,
+    /// The jump of the set-point's rate (m/s, rad/s).
+    pub rate: [f64; 6],
+    /// The jump of the set-point's acceleration (m/s², rad/s²).
+    pub acceleration: [f64; 6],
 }
 
 /// One `splines` spline per joint through the points at k · `dt`, with a point beyond

@@ -12,7 +12,7 @@
 //! link poses: in X by 10⁻⁶, in time by 1 ms (errors ~10⁻⁸ and (ω · 1 ms)² ≈ 10⁻⁴ of
 //! the effort at the thesis's 10 rad/s).
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use rayon::prelude::*;
 
 use crate::model::kinematics::{self, link_poses};
@@ -111,4 +111,57 @@ pub fn model_efforts(
                 .map(|tau| std::array::from_fn(|c| tau[c]))
         })
         .collect()
+}
+
+/// The plate's mobility in the rig's own model at `pose`: column c is the plate's
+/// centre-of-mass acceleration and angular acceleration (world axes) per unit effort
+/// of actuator c, from rest (gravity and the motion's own terms apart). By virtual
+/// work, as [`model_efforts`]: with Jc_b = ∂c_b/∂X and Jθ_b = ∂θ_b/∂X of each link
+/// with mass, the rig's inertia in X is H = Σ_b m_b Jc_bᵀ Jc_b + Jθ_bᵀ I_b Jθ_b, the
+/// actuators' generalised force Jᵀ τ, so Ẍ = H⁻¹ Jᵀ τ and the plate's accelerations
+/// are [Jc; Jθ]_plate Ẍ. `None` where the pose is singular. At the mixed test's start
+/// it is rapier's measured one to 3e-6 of its largest entry.
+pub fn plate_mobility(model: &RigModel, pose: &Pose) -> Option<Matrix6<f64>> {
+    let x = pose.to_vector();
+    let masses: Vec<(f64, Matrix3<f64>)> = model
+        .links
+        .iter()
+        .filter(|l| l.mass_kg > 0.0)
+        .map(|l| (l.mass_kg, l.inertia_kg_m2))
+        .collect();
+    let plate = model
+        .links
+        .iter()
+        .take(model.plate_link)
+        .filter(|l| l.mass_kg > 0.0)
+        .count();
+    let here = bodies(model, &x);
+    // Per link, its 6 × 6 [Jc; Jθ] by central differences of the poses.
+    let mut jacobians = vec![Matrix6::zeros(); masses.len()];
+    for c in 0..6 {
+        let mut d = Vector6::zeros();
+        d[c] = POSE_STEP;
+        let (plus, minus) = (bodies(model, &(x + d)), bodies(model, &(x - d)));
+        for (b, j) in jacobians.iter_mut().enumerate() {
+            let dc = (plus[b].0 - minus[b].0) / (2.0 * POSE_STEP);
+            let dtheta = turn(&minus[b].1, &plus[b].1) / (2.0 * POSE_STEP);
+            for k in 0..3 {
+                j[(k, c)] = dc[k];
+                j[(k + 3, c)] = dtheta[k];
+            }
+        }
+    }
+    let mut inertia = Matrix6::zeros();
+    for (b, (mass, local)) in masses.iter().enumerate() {
+        let r = here[b].1.matrix();
+        let mut m = Matrix6::zeros();
+        m.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * *mass));
+        m.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(r * local * r.transpose()));
+        inertia += jacobians[b].transpose() * m * jacobians[b];
+    }
+    let jacobian = kinematics::jacobian(&model.geometry, pose);
+    let accel = inertia.lu().solve(&jacobian.transpose())?;
+    Some(jacobians[plate] * accel)
 }

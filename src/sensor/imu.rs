@@ -14,7 +14,9 @@
 //!    exactly for the input the physics step gives, with E = e^{−dt/τ}:
 //!    - both inputs are the values at the step's end (the physics reads the
 //!      acceleration there, [`crate::physics::PlateMotion`]), linear over the step, so
-//!      a first-order hold: y⁺ = E y + (1 − c) x⁺ + (c − E) x, with
+//!      a first-order hold: y⁺ = E y + (1 − c) x⁺ + (c − E) x (where the card has a
+//!      corner within the step, the specific force's jump there is integrated apart,
+//!      [`sample_across`]), with
 //!      c = τ (1 − E)/dt, the same discretisation as the expectation `twin expected`
 //!      writes (a zero-order hold would lead the signal by half a step, shortening
 //!      the pole's 3.2 ms delay by 0.5 ms);
@@ -189,6 +191,25 @@ impl ImuSpec {
         (r_t * (a - gravity_m_s2), r_t * plate.angvel_rad_s)
     }
 
+    /// The RMS of the white noise per sample after the pole (m/s² on ax ay az, rad/s on
+    /// wx wy wz): N √(π f_c / 2) for a one-sided density N through one pole at f_c.
+    pub fn noise_rms(&self) -> [f64; 6] {
+        std::array::from_fn(|c| {
+            let triad = if c < 3 { &self.accel } else { &self.gyro };
+            triad.noise_density * (0.5 * std::f64::consts::PI * triad.bandwidth_hz).sqrt()
+        })
+    }
+
+    /// The jump of the specific force (sensor axes) within the step `plate` ends, and
+    /// its instant as the fraction of the step before it ([`PlateMotion::jump_at`]).
+    pub fn sensed_jump(&self, plate: &PlateMotion) -> Option<(f64, Vector3<f64>)> {
+        let p_sensor = self.plate_from_sensor.translation.vector;
+        let world_from_sensor = plate.world_from_plate * self.plate_from_sensor;
+        plate
+            .jump_at(&p_sensor)
+            .map(|(at, a)| (at, world_from_sensor.rotation.inverse() * a))
+    }
+
     /// Where the sensor is, world frame (m).
     pub fn position(&self, plate: &PlateMotion) -> Vector3<f64> {
         (plate.world_from_plate * Point3::from(self.plate_from_sensor.translation.vector)).coords
@@ -283,13 +304,30 @@ pub struct ImuSample {
     pub volts: [f64; 6],
 }
 
-/// Advances the sensor by `dt_s` with the sensed inputs (sensor axes, SI) and returns
-/// what the DAQ records (steps 2–8 of the module doc).
+/// Advances the sensor by `dt_s` with the sensed inputs (sensor axes, SI) at the step's
+/// end, each linear over the step from the last step's end, and returns what the DAQ
+/// records (steps 2–8 of the module doc).
 pub fn sample(
     spec: &ImuSpec,
     state: &mut ImuState,
     specific_force: &Vector3<f64>,
     rate: &Vector3<f64>,
+    dt_s: f64,
+) -> ImuSample {
+    sample_across(spec, state, specific_force, rate, None, dt_s)
+}
+
+/// [`sample`] over a step in which the specific force jumped by `jump.1` (sensor axes)
+/// at the fraction `jump.0` of the step ([`ImuSpec::sensed_jump`]): the input is the
+/// line from the last step's end to this one's less the jump, plus the jump from its
+/// instant on, which the pole integrates exactly: y⁺ = E y + (1 − c)(x⁺ − J) + (c − E) x
+/// + (1 − e^{−(1 − θ) dt/τ}) J.
+pub fn sample_across(
+    spec: &ImuSpec,
+    state: &mut ImuState,
+    specific_force: &Vector3<f64>,
+    rate: &Vector3<f64>,
+    jump: Option<(f64, Vector3<f64>)>,
     dt_s: f64,
 ) -> ImuSample {
     let lsb = 2.0 * spec.daq.range_v / (1u64 << spec.daq.bits) as f64;
@@ -322,6 +360,16 @@ pub fn sample(
                 0.0
             };
             state.filter[k] = e * state.filter[k] + (1.0 - c) * signal + (c - e) * state.input[k];
+            if let (0, Some((at_fraction, force))) = (k, jump) {
+                // The jump passes the scale factor and cross-axis; the bias is continuous.
+                let step = triad.signal(&force, &Vector3::zeros()) - triad.bias;
+                let rise = if tau > 0.0 {
+                    1.0 - (-(1.0 - at_fraction) * dt_s / tau).exp()
+                } else {
+                    1.0
+                };
+                state.filter[k] += (rise - (1.0 - c)) * step;
+            }
         }
         state.input[k] = signal;
         let analog_out = state.filter[k] + state.noise[k];

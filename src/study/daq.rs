@@ -44,7 +44,7 @@ pub(super) fn record(
     }
     for (k, plate) in motion.iter().enumerate() {
         let (f, w) = sensed(plate);
-        let sample = imu::sample(spec, &mut state, &f, &w, dt);
+        let sample = imu::sample_across(spec, &mut state, &f, &w, spec.sensed_jump(plate), dt);
         if k % every == phase {
             out.push(sample);
         }

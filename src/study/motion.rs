@@ -145,6 +145,7 @@ pub(super) fn perfect_servo_motion(
                     angvel_rad_s: Vector3::zeros(),
                     ang_accel_rad_s2: Vector3::zeros(),
                     world_from_plate: poses[last],
+                    jump: None,
                 };
             }
             let c = i.min(last - 1);
@@ -155,6 +156,7 @@ pub(super) fn perfect_servo_motion(
                 angvel_rad_s: omega(i),
                 ang_accel_rad_s2: (omega(a + 1) - omega(a - 1)) / (2.0 * dt),
                 world_from_plate: poses[i],
+                jump: None,
             }
         })
         .collect();

@@ -73,6 +73,10 @@ pub struct Options {
 /// channel (`tests/physics_reference.rs`).
 pub const CONVERGENCE_REFINEMENT: usize = 4;
 
+/// The share of the sensor's noise per sample ([`ImuSpec::noise_rms`]) past which
+/// `--convergence` warns of the engine's own error on an axis: a tenth (issue #25).
+pub const NUMERICAL_SHARE_OF_NOISE: f64 = 0.1;
+
 impl Default for Options {
     /// The budget, no frames: what `twin scenario` needs without a recording.
     fn default() -> Self {
@@ -126,6 +130,10 @@ pub struct Study {
     /// axis, the RMS change of the noiseless record when the full run's step is made
     /// [`CONVERGENCE_REFINEMENT`] times finer (m/s², rad/s).
     pub numerical_rms: Option<[f64; 6]>,
+    /// The axes (indices into [`AXES`]) whose numerical error is more than
+    /// [`NUMERICAL_SHARE_OF_NOISE`] of the sensor's noise per sample: where the
+    /// engine's own error could pass for a parameter in a fit.
+    pub numerical_above_noise: Vec<usize>,
     /// Every physics step of the full run (the budget's variants are not kept).
     pub trace: Vec<StepTrace>,
     /// The full run's link poses at [`Options::frames_per_s`].
