@@ -275,3 +275,78 @@ fn an_encoder_log_is_compared_with_the_twins() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The burst added to a record's ay in [`a_transient_the_twin_lacks_is_named_not_fitted`]:
+/// 0.5 m/s² at 30 Hz decaying over 30 ms, from 0.5 s of the record (as a rig's stick-slip
+/// or a loose mount would ring): 0.14 m/s² RMS over its 100 ms, five times the noise.
+const BURST_M_S2: f64 = 0.5;
+const BURST_START_S: f64 = 0.5;
+
+#[test]
+fn a_transient_the_twin_lacks_is_named_not_fitted() {
+    // Issue #25: where in time the residual sits (its RMS per 100 ms window) tells a
+    // record with something the twin does not model from a record that is only noisy.
+    let original = std::fs::read_to_string(fixture("mixed6_500hz.csv")).unwrap();
+    let volts_per_m_s2 = 0.2 / 9.80665;
+    let mut burst = String::new();
+    for (k, line) in original.lines().enumerate() {
+        if k == 0 {
+            burst += line;
+        } else {
+            let mut cells: Vec<String> = line.split(',').map(str::to_string).collect();
+            let t: f64 = cells[0].parse().unwrap();
+            let since = t - BURST_START_S;
+            if since >= 0.0 {
+                let a = BURST_M_S2
+                    * (-since / 0.03).exp()
+                    * (2.0 * std::f64::consts::PI * 30.0 * since).sin();
+                let v: f64 = cells[2].parse().unwrap();
+                cells[2] = format!("{:.6}", v + a * volts_per_m_s2);
+            }
+            burst += &cells.join(",");
+        }
+        burst += "\n";
+    }
+    let dir = std::env::temp_dir().join(format!("twin-burst-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let record = dir.join("mixed6_burst.csv");
+    std::fs::write(&record, burst).unwrap();
+    let explanation = |record: &str, out: &str| {
+        let out_dir = dir.join(out);
+        let run = common::twin(&[
+            "compare",
+            record,
+            "--scenario",
+            "scenarios/mixed6.toml",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let numbers: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out_dir.join("compare.json")).unwrap())
+                .unwrap();
+        numbers["explanation"].clone()
+    };
+    let with_burst = explanation(record.to_str().unwrap(), "burst");
+    let ay = &with_burst["ay"];
+    let at = ay["residual_worst_window_s"].as_f64().unwrap();
+    let sentence = ay["sentence"].as_str().unwrap();
+    assert!(
+        (BURST_START_S - compare::WINDOW_S..=BURST_START_S + 0.5 * compare::WINDOW_S).contains(&at),
+        "worst window at {at} s: {ay}"
+    );
+    assert!(
+        sentence.contains("the twin does not model that part of the record"),
+        "{sentence}"
+    );
+    let plain = explanation(&fixture("mixed6_500hz.csv"), "plain");
+    for axis in record::AXES {
+        let sentence = plain[axis]["sentence"].as_str().unwrap();
+        assert!(!sentence.contains("does not model"), "{axis}: {sentence}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -411,3 +411,60 @@ fn a_bad_overlay_is_refused_naming_it() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A record the twin did not write (issue #25): MuJoCo's rig with secret parameters,
+/// the AR10's chain in numpy, 16-bit codes, 1 kHz, the DAQ started 0.73 s before the
+/// move (`tests/reference/mujoco/make_foreign.py`). The twin's own engine error biases
+/// the clock, the start and the servo gain there by several σ (at the default step,
+/// measured: interval z = +3.3, start z = −5.3, servo z = −4.1; before the card's
+/// corners were integrated +4.3, −6.9, −4.0; on the record without noise the fit lands
+/// on the truth at a quarter step). The fit must say so: every identifiable parameter is
+/// the truth within [`WITHIN_SIGMAS`] or named in `model_error`.
+#[test]
+fn on_a_record_the_twin_did_not_write_every_parameter_is_right_or_named() {
+    let model = common::sp100d();
+    let s = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
+    let dir = common::repo_path("tests/reference/mujoco");
+    let channels = record::load(
+        &Path::new(&dir).join("foreign_mixed6_1khz.csv"),
+        &CaptureToml::default(),
+    )
+    .unwrap();
+    let t: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(Path::new(&dir).join("foreign_mixed6_truth.json")).unwrap(),
+    )
+    .unwrap();
+    let c = compare::compare(&model, &s, &channels, 10.0).unwrap();
+    let data = compare::record_data(&channels, &s).unwrap();
+    let problem = Problem::new(&model, &s, s.profile.duration_s * 1.02 + 0.1).unwrap();
+    let ident = identify::identify(&problem, &data, c.offset_s).unwrap();
+    let mut report = String::new();
+    let mut failures = Vec::new();
+    for (i, e) in ident.estimates.iter().enumerate() {
+        if !e.identifiable {
+            continue;
+        }
+        let truth = t["parameters"][e.key].as_f64().unwrap();
+        let z = (e.fitted - truth) / sigma_with_walk(&ident, i);
+        let named = !e.model_error().is_empty();
+        report += &format!(
+            "{:<28} z {z:+6.2} engine {:+.2}σ transients {:+.2}σ{}\n",
+            e.key,
+            e.engine_shift / e.sigma,
+            e.transient_shift / e.sigma,
+            if named { " named" } else { "" }
+        );
+        if z.abs() > WITHIN_SIGMAS && !named {
+            failures.push(e.key);
+        }
+    }
+    eprintln!("{report}");
+    assert!(failures.is_empty(), "{failures:?}\n{report}");
+    // The sensor's own parameters the record determines are right.
+    for i in identify::GYRO_BIAS..identify::GYRO_BIAS + 3 {
+        let e = &ident.estimates[i];
+        let truth = t["parameters"][e.key].as_f64().unwrap();
+        let z = (e.fitted - truth) / sigma_with_walk(&ident, i);
+        assert!(z.abs() <= WITHIN_SIGMAS, "{}: z = {z:+.2}\n{report}", e.key);
+    }
+}

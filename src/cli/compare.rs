@@ -77,7 +77,14 @@ pub fn compare_cmd(
         .budget
         .as_ref()
         .context("the fitted twin's budget")?;
-    let explanation = compare::explain(&c, budget, &ident.residual, &noise_rms, c.record_rate_hz);
+    let explanation = compare::explain(
+        &c,
+        budget,
+        &ident.residual,
+        &ident.times_s,
+        &noise_rms,
+        c.record_rate_hz,
+    );
 
     // 6. Advise: the test that determines what this record does not.
     let advice = if ident.unidentified.is_empty() && ident.degenerate.is_empty() {
@@ -288,6 +295,7 @@ fn identification_json(ident: &Identification) -> serde_json::Value {
         "rms_before": AXES.iter().zip(ident.rms_before).map(|(a, v)| (a.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
         "rms_after": AXES.iter().zip(ident.rms_after).map(|(a, v)| (a.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
         "chi2_per_dof": ident.chi2_per_dof,
+        "model_error": ident.estimates.iter().flat_map(|e| e.model_error()).collect::<Vec<_>>(),
         "evaluations": [ident.evaluations.0, ident.evaluations.1],
         "physics_runs": ident.physics.0,
         "physics_wall_s": ident.physics.1,
@@ -400,6 +408,9 @@ fn print_summary(
             "degenerate: {} and {} correlate {:+.4}",
             d.pair.0, d.pair.1, d.correlation
         );
+    }
+    for sentence in ident.estimates.iter().flat_map(|e| e.model_error()) {
+        println!("model error: {sentence}");
     }
     for e in explanation {
         println!("{}", e.sentence);

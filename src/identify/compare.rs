@@ -436,18 +436,64 @@ pub struct AxisExplanation {
     /// Per budget source ([`crate::study::Source::key`]), its contribution with the fitted
     /// parameters (RMS).
     pub budget: Vec<(&'static str, f64)>,
+    /// Where in time the residual is largest: the record time (s) at which its worst
+    /// [`WINDOW_S`] window starts, that window's RMS and the median window's.
+    pub residual_worst_window_s: f64,
+    /// The worst window's RMS (m/s² or rad/s).
+    pub residual_worst_window_rms: f64,
+    /// The median window's RMS (m/s² or rad/s).
+    pub residual_median_window_rms: f64,
     /// In one sentence.
     pub sentence: String,
 }
 
+/// The windows the residual's concentration in time is judged in (s).
+pub const WINDOW_S: f64 = 0.1;
+/// A residual whose worst window's RMS is more than this many times the median
+/// window's is concentrated there: a transient of the record the twin does not model
+/// (a start, a stop, a reversal), named rather than fitted.
+pub const CONCENTRATED: f64 = 3.0;
+
+/// Per [`WINDOW_S`] window of `residual` (samples at `times_s`), its start and RMS;
+/// the worst and the median: (start of the worst, its RMS, the median RMS).
+fn concentration(residual: &[f64], times_s: &[f64]) -> (f64, f64, f64) {
+    let Some(&first) = times_s.first() else {
+        return (0.0, 0.0, 0.0);
+    };
+    let mut windows: Vec<(f64, f64, usize)> = Vec::new();
+    for (r, t) in residual.iter().zip(times_s) {
+        let k = ((t - first) / WINDOW_S).floor() as usize;
+        if windows.len() <= k {
+            windows.resize(k + 1, (0.0, 0.0, 0));
+        }
+        let w = &mut windows[k];
+        w.0 = first + k as f64 * WINDOW_S;
+        w.1 += r * r;
+        w.2 += 1;
+    }
+    let mut rms: Vec<(f64, f64)> = windows
+        .iter()
+        .filter(|w| w.2 > 0)
+        .map(|w| (w.0, (w.1 / w.2 as f64).sqrt()))
+        .collect();
+    let worst = rms
+        .iter()
+        .copied()
+        .fold((first, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+    rms.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let median = rms.get(rms.len() / 2).map_or(0.0, |w| w.1);
+    (worst.0, worst.1, median)
+}
+
 /// Per axis, the record explained: its error against eq. 6.x, what the fitted twin's
 /// budget (`fitted`, a study of the fitted scenario with its budget) attributes it to,
-/// and what remains after the fit (`residual`, at `rate_hz`) against the sensor's
-/// stated noise `noise_rms`.
+/// and what remains after the fit (`residual`, at `rate_hz`, at the record's `times_s`)
+/// against the sensor's stated noise `noise_rms`, and where in time it is concentrated.
 pub fn explain(
     comparison: &Comparison,
     fitted: &crate::study::Budget,
     residual: &[Vec<f64>; 6],
+    times_s: &[f64],
     noise_rms: &[f64; 6],
     rate_hz: f64,
 ) -> Vec<AxisExplanation> {
@@ -474,6 +520,18 @@ pub fn explain(
             } else {
                 format!("{ratio:.1} times the sensor's own noise: the model lacks something")
             };
+            let (worst_s, worst, median) = concentration(&residual[c], times_s);
+            let rest = if ratio > NOISE_LEVEL && worst > CONCENTRATED * median {
+                format!(
+                    "{rest}, most of it in {worst_s:.1}–{:.1} s of the record ({} RMS, {:.1} times the median {:.1} s window): the twin does not model that part of the record",
+                    worst_s + WINDOW_S,
+                    amount(worst),
+                    worst / median.max(1e-300),
+                    WINDOW_S
+                )
+            } else {
+                rest
+            };
             let formula = if c < 3 { "eq. 6.2" } else { "eq. 6.1" };
             let sentence = format!(
                 "{}: the record differs from {formula} by {} RMS, which the fitted twin puts down first to {} ({}) with {}, then {} with {}; the fitted twin follows the record to {} RMS, {rest}; what remains peaks at {peak_hz:.2} Hz with {}.",
@@ -495,6 +553,9 @@ pub fn explain(
                 residual_peak_hz: peak_hz,
                 residual_peak_amplitude: peak,
                 budget: ranked.iter().map(|(s, v)| (s.key(), *v)).collect(),
+                residual_worst_window_s: worst_s,
+                residual_worst_window_rms: worst,
+                residual_median_window_rms: median,
                 sentence,
             }
         })

@@ -28,6 +28,48 @@ pub struct Estimate {
     /// Whether the record determines it (less than half its weight in directions
     /// beyond [`NOT_IDENTIFIABLE_BEYOND`]); if not, `fitted` is `assumed`.
     pub identifiable: bool,
+    /// How far the fitted value moves when the fit is repeated with the physics at a
+    /// quarter of its step (display units): the engine's own share of it.
+    pub engine_shift: f64,
+    /// How far it moves when the first and last [`TRANSIENT_S`] of the move are left
+    /// out (display units): the share of the start's and the stop's transients.
+    pub transient_shift: f64,
+}
+
+/// The start and the end of the move that the transients' refit leaves out (s).
+pub const TRANSIENT_S: f64 = 0.050;
+
+impl Estimate {
+    /// A sentence for each share of the model's error beyond 1σ, naming what the twin
+    /// does not model well.
+    pub fn model_error(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if !self.identifiable || self.sigma <= 0.0 {
+            return out;
+        }
+        let engine = self.engine_shift / self.sigma;
+        if engine.abs() > 1.0 {
+            out.push(format!(
+                "{} depends on the physics step by {:.1}σ ({:+.3e} {} at a quarter step): the engine's own error is in it; shorten [simulation] dt_ms",
+                self.key,
+                engine.abs(),
+                self.engine_shift,
+                self.unit
+            ));
+        }
+        let transient = self.transient_shift / self.sigma;
+        if transient.abs() > 1.0 {
+            out.push(format!(
+                "{} depends on the move's first and last {:.0} ms by {:.1}σ ({:+.3e} {}): the twin does not model the start or the stop of this record well",
+                self.key,
+                TRANSIENT_S * 1e3,
+                transient.abs(),
+                self.transient_shift,
+                self.unit
+            ));
+        }
+        out
+    }
 }
 
 /// A direction of the parameters the record does not determine.

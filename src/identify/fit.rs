@@ -264,6 +264,33 @@ pub fn identify(
     let full = (info.clone() * chi2_per_dof.recip())
         .try_inverse()
         .unwrap_or_else(|| DMatrix::from_element(COUNT, COUNT, f64::INFINITY));
+    // The model's error: the final fit again at a quarter of the physics step, and
+    // without the move's first and last TRANSIENT_S.
+    let z_final: Vec<f64> = kept
+        .iter()
+        .map(|b| {
+            b.iter()
+                .enumerate()
+                .map(|(i, x)| x * (theta[i] - assumed[i]) / PARAMETERS[i].tolerance_si)
+                .sum()
+        })
+        .collect();
+    let mut fine = problem.scenario.clone();
+    fine.simulation.dt_s /= crate::study::CONVERGENCE_REFINEMENT as f64;
+    let fine_problem = Problem::new(problem.model, &fine, problem.simulate_s)?;
+    let (engine, _) = minimise(
+        &fine_problem,
+        data,
+        noise,
+        assumed,
+        kept.clone(),
+        z_final.clone(),
+    )?;
+    let inner = record.during(
+        theta[TIME_OFFSET] + TRANSIENT_S,
+        duration - 2.0 * TRANSIENT_S,
+    );
+    let (steady, _) = minimise(problem, &inner, noise, assumed, kept.clone(), z_final)?;
     let estimates: Vec<Estimate> = (0..COUNT)
         .map(|i| {
             let p = PARAMETERS[i];
@@ -278,6 +305,8 @@ pub fn identify(
                 sigma_held: cov[(i, i)].max(0.0).sqrt() * p.tolerance_si * p.per_si,
                 tolerance: p.tolerance_si * p.per_si,
                 identifiable,
+                engine_shift: shown(engine[i] - theta[i]),
+                transient_shift: shown(steady[i] - theta[i]),
             }
         })
         .collect();

@@ -126,7 +126,9 @@ class CardRig(ref.Rig):
         mujoco.mj_forward(self.m, self.d)
         return self.outputs(t)[0][13:19]
 
-    def record(self, card, fine_dt):
+    def record(self, card, fine_dt, ticks=None):
+        """Settle, then follow `card`; the filtered reading at each of `ticks` (s from the
+        card's start, default every 1 ms to AFTER_LAST_S past its last point)."""
         m, d = self.m, self.d
         mujoco.mj_resetData(m, d)
         mujoco.set_mjcb_control(self.control)
@@ -137,11 +139,17 @@ class CardRig(ref.Rig):
                 d.time = j * fine_dt
                 mujoco.mj_step(m, d)
             y = self.sensed(0.0)  # the filter settled on the plate at rest
+            self.rest = y.copy()
             self.card = card
-            count = int((card.t_end + AFTER_LAST_S) / TICK_S)
-            ticks = np.arange(1, count + 1) * TICK_S
-            steps = round(count * TICK_S / fine_dt)
-            grid = np.union1d(np.arange(0, steps + 1) * fine_dt, card.knots())
+            if ticks is None:
+                count = int((card.t_end + AFTER_LAST_S) / TICK_S)
+                ticks = np.arange(1, count + 1) * TICK_S
+                steps = round(count * TICK_S / fine_dt)
+                grid = np.union1d(np.arange(0, steps + 1) * fine_dt, card.knots())
+            else:
+                steps = int(math.ceil(ticks[-1] / fine_dt - 1e-9))
+                grid = np.union1d(np.arange(0, steps + 1) * fine_dt, card.knots())
+                grid = np.union1d(grid[grid <= ticks[-1] + 1e-12], ticks)
             grid = grid[np.concatenate([[True], np.diff(grid) > 1e-12])]
             knots = set(np.round(card.knots() / 1e-12).astype(np.int64))
             self.seg = card.segment(0.5 * (grid[0] + grid[1]))
