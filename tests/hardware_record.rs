@@ -277,16 +277,25 @@ fn an_encoder_log_is_compared_with_the_twins() {
 }
 
 /// The burst added to a record's ay in [`a_transient_the_twin_lacks_is_named_not_fitted`]:
-/// 0.5 m/s² at 30 Hz decaying over 30 ms, from 0.5 s of the record (as a rig's stick-slip
+/// 0.5 m/s² at 30 Hz decaying over 30 ms, from 1.2 s of the record (as a rig's stick-slip
 /// or a loose mount would ring): 0.14 m/s² RMS over its 100 ms, five times the noise.
 const BURST_M_S2: f64 = 0.5;
-const BURST_START_S: f64 = 0.5;
+const BURST_START_S: f64 = 1.2;
+/// χ²/dof against the noise at rest that a record the twin explains stays within.
+const CHI2_AT_REST: f64 = 1.1;
+/// What the burst adds to χ²/dof at rest, at least: its energy whitened (the AR(1)
+/// filter passes a 30 Hz ringing at a fifth of its power) over six channels, 0.05.
+const CHI2_OF_THE_BURST: f64 = 0.03;
 
 #[test]
 fn a_transient_the_twin_lacks_is_named_not_fitted() {
     // Issue #25: where in time the residual sits (its RMS per 100 ms window) tells a
-    // record with something the twin does not model from a record that is only noisy.
-    let original = std::fs::read_to_string(fixture("mixed6_500hz.csv")).unwrap();
+    // record with something the twin does not model from a record that is only noisy,
+    // and so does χ² against the noise the record has at rest before the move. The
+    // record is the independent one (`tests/reference/mujoco/make_foreign.py`), whose
+    // rest is the sensor's own.
+    let foreign = common::repo_path("tests/reference/mujoco/foreign_mixed6_1khz.csv");
+    let original = std::fs::read_to_string(&foreign).unwrap();
     let volts_per_m_s2 = 0.2 / 9.80665;
     let mut burst = String::new();
     for (k, line) in original.lines().enumerate() {
@@ -329,9 +338,14 @@ fn a_transient_the_twin_lacks_is_named_not_fitted() {
         let numbers: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out_dir.join("compare.json")).unwrap())
                 .unwrap();
-        numbers["explanation"].clone()
+        (
+            numbers["explanation"].clone(),
+            numbers["identification"]["chi2_per_dof_at_rest"]
+                .as_f64()
+                .unwrap(),
+        )
     };
-    let with_burst = explanation(record.to_str().unwrap(), "burst");
+    let (with_burst, chi2_burst) = explanation(record.to_str().unwrap(), "burst");
     let ay = &with_burst["ay"];
     let at = ay["residual_worst_window_s"].as_f64().unwrap();
     let sentence = ay["sentence"].as_str().unwrap();
@@ -343,7 +357,12 @@ fn a_transient_the_twin_lacks_is_named_not_fitted() {
         sentence.contains("the twin does not model that part of the record"),
         "{sentence}"
     );
-    let plain = explanation(&fixture("mixed6_500hz.csv"), "plain");
+    let (plain, chi2) = explanation(&foreign, "plain");
+    assert!(chi2 <= CHI2_AT_REST, "χ²/dof at rest {chi2}");
+    assert!(
+        chi2_burst >= chi2 + CHI2_OF_THE_BURST,
+        "χ²/dof at rest {chi2_burst} with the burst, {chi2} without"
+    );
     for axis in record::AXES {
         let sentence = plain[axis]["sentence"].as_str().unwrap();
         assert!(!sentence.contains("does not model"), "{axis}: {sentence}");

@@ -295,6 +295,8 @@ fn identification_json(ident: &Identification) -> serde_json::Value {
         "rms_before": AXES.iter().zip(ident.rms_before).map(|(a, v)| (a.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
         "rms_after": AXES.iter().zip(ident.rms_after).map(|(a, v)| (a.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
         "chi2_per_dof": ident.chi2_per_dof,
+        "chi2_per_dof_at_rest": ident.chi2_per_dof_at_rest,
+        "rest_noise": ident.rest_noise.map(|noise| AXES.iter().zip(&noise).map(|(a, n)| (a.to_string(), json!(n))).collect::<serde_json::Map<_, _>>()),
         "model_error": ident.estimates.iter().flat_map(|e| e.model_error()).collect::<Vec<_>>(),
         "evaluations": [ident.evaluations.0, ident.evaluations.1],
         "physics_runs": ident.physics.0,
@@ -408,6 +410,16 @@ fn print_summary(
             "degenerate: {} and {} correlate {:+.4}",
             d.pair.0, d.pair.1, d.correlation
         );
+    }
+    match ident.chi2_per_dof_at_rest {
+        Some(chi2) => println!(
+            "χ²/dof {:.3} against the noise the record has at rest before the move ({:.3} against its own residual's)",
+            chi2, ident.chi2_per_dof
+        ),
+        None => println!(
+            "χ²/dof {:.3} against the residual's own noise (the record has no rest before the move to judge it by)",
+            ident.chi2_per_dof
+        ),
     }
     for sentence in ident.estimates.iter().flat_map(|e| e.model_error()) {
         println!("model error: {sentence}");

@@ -36,6 +36,11 @@ pub struct Estimate {
     pub transient_shift: f64,
 }
 
+/// The record at rest is taken up to this long before the command's start (s).
+pub const REST_GUARD_S: f64 = 0.020;
+/// The fewest samples at rest the noise there is measured from.
+pub const REST_SAMPLES: usize = 100;
+
 /// The start and the end of the move that the transients' refit leaves out (s).
 pub const TRANSIENT_S: f64 = 0.050;
 
@@ -44,28 +49,31 @@ impl Estimate {
     /// does not model well.
     pub fn model_error(&self) -> Vec<String> {
         let mut out = Vec::new();
+        let unit = if self.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.unit)
+        };
         if !self.identifiable || self.sigma <= 0.0 {
             return out;
         }
         let engine = self.engine_shift / self.sigma;
         if engine.abs() > 1.0 {
             out.push(format!(
-                "{} depends on the physics step by {:.1}σ ({:+.3e} {} at a quarter step): the engine's own error is in it; shorten [simulation] dt_ms",
+                "{} depends on the physics step by {:.1}σ ({:+.3e}{unit} at a quarter step): the engine's own error is in it; shorten [simulation] dt_ms",
                 self.key,
                 engine.abs(),
                 self.engine_shift,
-                self.unit
             ));
         }
         let transient = self.transient_shift / self.sigma;
         if transient.abs() > 1.0 {
             out.push(format!(
-                "{} depends on the move's first and last {:.0} ms by {:.1}σ ({:+.3e} {}): the twin does not model the start or the stop of this record well",
+                "{} depends on the move's first and last {:.0} ms by {:.1}σ ({:+.3e}{unit}): the twin does not model the start or the stop of this record well",
                 self.key,
                 TRANSIENT_S * 1e3,
                 transient.abs(),
                 self.transient_shift,
-                self.unit
             ));
         }
         out
@@ -114,6 +122,14 @@ pub struct Identification {
     pub rms_after: [f64; 6],
     /// χ² of the whitened residual per degree of freedom.
     pub chi2_per_dof: f64,
+    /// The record's noise at rest before the move, where the fit does not reach: per
+    /// channel, from the samples before the command's start less [`REST_GUARD_S`]
+    /// (None with fewer than [`REST_SAMPLES`] of them).
+    pub rest_noise: Option<Noise>,
+    /// χ² per degree of freedom of the residual whitened by [`Identification::rest_noise`]:
+    /// the model's error shows here as more than 1, where `chi2_per_dof`, whose noise
+    /// is measured on the same residual, is 1 by construction.
+    pub chi2_per_dof_at_rest: Option<f64>,
     /// The record's times of the samples fitted: the move as the fit times it (s).
     pub times_s: Vec<f64>,
     /// The residual after the fit, per channel at those times.

@@ -253,6 +253,21 @@ pub fn identify(
         .sum();
     let dof = (m - kept.len()).max(1) as f64;
     let chi2_per_dof = chi2 / dof;
+    // The noise where the fit does not reach: the record at rest before the move.
+    let at_rest: Vec<usize> = (0..record.times_s.len())
+        .filter(|&k| record.times_s[k] < theta[TIME_OFFSET] - REST_GUARD_S)
+        .collect();
+    let rest_noise = (at_rest.len() >= REST_SAMPLES).then(|| {
+        measured_noise(&std::array::from_fn(|c| {
+            at_rest.iter().map(|&k| record.values[c][k]).collect()
+        }))
+    });
+    let chi2_per_dof_at_rest = rest_noise.map(|rest| {
+        (0..6)
+            .map(|c| whiten(&residual[c], rest[c]).map(|e| e * e).sum::<f64>())
+            .sum::<f64>()
+            / dof
+    });
     let d = problem.sensitivities(&theta, &data.times_s)?;
     let info = information(&d, &noise);
     let v = DMatrix::from_fn(COUNT, kept.len(), |i, k| kept[k][i]);
@@ -264,33 +279,32 @@ pub fn identify(
     let full = (info.clone() * chi2_per_dof.recip())
         .try_inverse()
         .unwrap_or_else(|| DMatrix::from_element(COUNT, COUNT, f64::INFINITY));
-    // The model's error: the final fit again at a quarter of the physics step, and
-    // without the move's first and last TRANSIENT_S.
-    let z_final: Vec<f64> = kept
-        .iter()
-        .map(|b| {
-            b.iter()
-                .enumerate()
-                .map(|(i, x)| x * (theta[i] - assumed[i]) / PARAMETERS[i].tolerance_si)
-                .sum()
-        })
-        .collect();
+    // The model's error, as the final fit's Gauss–Newton step would move it: to the
+    // twin at a quarter of the physics step (one run there), and to the move without
+    // its first and last TRANSIENT_S (the same sensitivities, fewer samples).
     let mut fine = problem.scenario.clone();
     fine.simulation.dt_s /= crate::study::CONVERGENCE_REFINEMENT as f64;
     let fine_problem = Problem::new(problem.model, &fine, problem.simulate_s)?;
-    let (engine, _) = minimise(
-        &fine_problem,
-        data,
-        noise,
-        assumed,
-        kept.clone(),
-        z_final.clone(),
-    )?;
-    let inner = record.during(
-        theta[TIME_OFFSET] + TRANSIENT_S,
-        duration - 2.0 * TRANSIENT_S,
+    let (coarse, finer) = (
+        problem.predict(&theta, &data.times_s)?,
+        fine_problem.predict(&theta, &data.times_s)?,
     );
-    let (steady, _) = minimise(problem, &inner, noise, assumed, kept.clone(), z_final)?;
+    // The record less the finer twin is the residual less this; the residual's own
+    // part the final fit has already taken up.
+    let toward_fine: [Vec<f64>; 6] = std::array::from_fn(|c| {
+        coarse[c]
+            .iter()
+            .zip(&finer[c])
+            .map(|(a, b)| a - b)
+            .collect()
+    });
+    let everything = 0..data.times_s.len();
+    let engine = step_toward(&d, &toward_fine, &noise, &v, everything);
+    let first = theta[TIME_OFFSET] + TRANSIENT_S;
+    let last = theta[TIME_OFFSET] + duration - TRANSIENT_S;
+    let inner =
+        data.times_s.partition_point(|&t| t < first)..data.times_s.partition_point(|&t| t <= last);
+    let steady = step_toward(&d, &residual, &noise, &v, inner);
     let estimates: Vec<Estimate> = (0..COUNT)
         .map(|i| {
             let p = PARAMETERS[i];
@@ -305,8 +319,8 @@ pub fn identify(
                 sigma_held: cov[(i, i)].max(0.0).sqrt() * p.tolerance_si * p.per_si,
                 tolerance: p.tolerance_si * p.per_si,
                 identifiable,
-                engine_shift: shown(engine[i] - theta[i]),
-                transient_shift: shown(steady[i] - theta[i]),
+                engine_shift: shown(engine[i] * p.tolerance_si),
+                transient_shift: shown(steady[i] * p.tolerance_si),
             }
         })
         .collect();
@@ -324,6 +338,8 @@ pub fn identify(
         rms_before: rms_of(&before),
         rms_after: rms_of(&residual),
         chi2_per_dof,
+        rest_noise,
+        chi2_per_dof_at_rest,
         residual,
         fitted,
         evaluations: (evaluations_a, evaluations_b),
@@ -392,4 +408,34 @@ pub fn bound(
         .map(|i| cov[(i, i)].max(0.0).sqrt() * PARAMETERS[i].tolerance_si * PARAMETERS[i].per_si)
         .collect();
     Ok((sigma, unidentified))
+}
+
+/// The step (tolerance units, every parameter) a Gauss–Newton iteration of the fit in
+/// the directions `v` (COUNT × kept) takes from where the sensitivities are `d` toward
+/// the change `toward` of the twin's residual, over the samples `inside`:
+/// V (Vᵀ Dᵀ W D V)⁻¹ Vᵀ Dᵀ W r, each channel whitened by `noise` as its own series.
+/// Zero where the information there is singular.
+fn step_toward(
+    d: &[[Vec<f64>; 6]],
+    toward: &[Vec<f64>; 6],
+    noise: &Noise,
+    v: &DMatrix<f64>,
+    inside: std::ops::Range<usize>,
+) -> Vec<f64> {
+    let white = |x: &[Vec<f64>; 6]| -> Vec<f64> {
+        (0..6)
+            .flat_map(|c| whiten(&x[c][inside.clone()], noise[c]).collect::<Vec<_>>())
+            .collect()
+    };
+    let columns: Vec<Vec<f64>> = d.iter().map(white).collect();
+    let r = white(toward);
+    let n = columns.len();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let info = DMatrix::from_fn(n, n, |i, j| dot(&columns[i], &columns[j]));
+    let g = nalgebra::DVector::from_fn(n, |i, _| dot(&columns[i], &r));
+    let reduced = v.transpose() * info * v;
+    match reduced.try_inverse() {
+        Some(inverse) => (v * inverse * v.transpose() * g).iter().copied().collect(),
+        None => vec![0.0; n],
+    }
 }
