@@ -59,6 +59,12 @@ TRUTH = {
     "gyro_scale_z_percent": 1.1,
 }
 AFTER_S = 0.5  # the DAQ stopped this long after the card's last point
+# Other rigs (not committed; `--case NAME --out DIR`): what changes from the one above.
+CASES = {
+    "stiff500": {"servo_gain_scale": 1.1, "rate_hz": 500.0},
+    "linear": {"interpolation": "linear"},
+    "designed": {"setpoints": "cards_identify_setpoints.csv"},
+}
 
 # assets/sensors/ar10.toml
 ACCEL_CROSS = np.array([[0.0, 0.004, -0.003], [0.002, 0.0, 0.005], [-0.004, 0.003, 0.0]])
@@ -77,11 +83,17 @@ def rz(deg):
 
 
 def main():
-    t = TRUTH
+    t = dict(TRUTH)
+    case = sys.argv[sys.argv.index("--case") + 1] if "--case" in sys.argv else None
+    out_dir = Path(sys.argv[sys.argv.index("--out") + 1]) if "--out" in sys.argv else HERE
+    extra = CASES.get(case, {})
+    t.update({k: v for k, v in extra.items() if k in TRUTH})
+    global DAQ_HZ
+    DAQ_HZ = extra.get("rate_hz", DAQ_HZ)
     ref.SENSOR_P = np.array([t[f"sensor_position_{a}_mm"] for a in "xyz"]) * 1e-3
     links, joints, balls = ref.parse_urdf(ref.URDF)
-    interval, pts = ref.read_setpoints(HERE / "cards_mixed6_setpoints.csv")
-    card = cards.Card("cubic", t["actual_interval_ms"] * 1e-3, pts)
+    interval, pts = ref.read_setpoints(HERE / extra.get("setpoints", "cards_mixed6_setpoints.csv"))
+    card = cards.Card(extra.get("interpolation", "cubic"), t["actual_interval_ms"] * 1e-3, pts)
     rig = cards.CardRig(links, joints, balls, ref.REF_DT, t["servo_gain_scale"])
     # The DAQ's samples: before the move the rig rests on the first point; the reference
     # is read at each sample's own time on the card's clock.
@@ -124,7 +136,9 @@ def main():
         volts = ZERO_V + per_unit * (sensed + noise)
         out[:, 3 * k: 3 * k + 3] = np.clip(np.round(volts / LSB_V), -32768, 32767) * LSB_V
     name = "foreign_mixed6_1khz_quiet.csv" if QUIET else "foreign_mixed6_1khz.csv"
-    with open(HERE / name, "w") as fh:
+    if case:
+        name = f"foreign_{case}.csv"
+    with open(out_dir / name, "w") as fh:
         fh.write("Time (s),AR10 Ax (V),AR10 Ay (V),AR10 Az (V),AR10 Wx (V),AR10 Wy (V),AR10 Wz (V)\n")
         for i in range(n):
             fh.write(f"{times[i]:.6f}," + ",".join(f"{v:.9f}" if QUIET else f"{v:.6f}" for v in out[i]) + "\n")
@@ -138,7 +152,7 @@ def main():
     }
     if QUIET:
         return
-    (HERE / "foreign_mixed6_truth.json").write_text(json.dumps(truth, indent=2) + "\n")
+    (out_dir / (f"foreign_{case}_truth.json" if case else "foreign_mixed6_truth.json")).write_text(json.dumps(truth, indent=2) + "\n")
     print(f"{name}: {n} samples at {DAQ_HZ:g} Hz, the card starting at {start} s")
 
 
