@@ -253,10 +253,10 @@ fn the_study_reports_the_engines_own_error() {
         ..Default::default()
     };
     let study = twin::study::run(&model, &scenario, 10.0, options).unwrap();
+    let above = study.numerical_above_noise(scenario.sensor.as_ref().unwrap());
     assert!(
-        study.numerical_above_noise.is_empty(),
-        "the default step warns on {:?}: {:?}",
-        study.numerical_above_noise,
+        above.is_empty(),
+        "the default step warns on {above:?}: {:?}",
         study.numerical_rms
     );
     let numerical = study.numerical_rms.expect("asked for");
@@ -487,10 +487,11 @@ fn the_convergence_check_warns_where_the_engines_error_nears_the_sensors_noise()
     let study = twin::study::run(&model, &scenario, 10.0, options).unwrap();
     let numerical = study.numerical_rms.expect("asked for");
     let noise = scenario.sensor.as_ref().unwrap().noise_rms();
+    let above = study.numerical_above_noise(scenario.sensor.as_ref().unwrap());
     for c in 0..6 {
         let above = numerical[c] > twin::study::NUMERICAL_SHARE_OF_NOISE * noise[c];
         assert_eq!(
-            study.numerical_above_noise.contains(&c),
+            above.contains(&c),
             above,
             "{}: {:.2e} against noise {:.2e}",
             twin::study::AXES[c],
@@ -499,8 +500,7 @@ fn the_convergence_check_warns_where_the_engines_error_nears_the_sensors_noise()
         );
     }
     assert!(
-        study.numerical_above_noise.contains(&1),
-        "{:?}: {numerical:?} against {noise:?}",
-        study.numerical_above_noise
+        above.contains(&1),
+        "{above:?}: {numerical:?} against {noise:?}"
     );
 }

@@ -77,14 +77,7 @@ pub fn compare_cmd(
         .budget
         .as_ref()
         .context("the fitted twin's budget")?;
-    let explanation = compare::explain(
-        &c,
-        budget,
-        &ident.residual,
-        &ident.times_s,
-        &noise_rms,
-        c.record_rate_hz,
-    );
+    let explanation = compare::explain(&c, budget, &ident, &noise_rms, c.record_rate_hz);
 
     // 6. Advise: the test that determines what this record does not.
     let advice = if ident.unidentified.is_empty() && ident.degenerate.is_empty() {

@@ -103,12 +103,12 @@ pub fn scenario_cmd(
             print!(" {name} {v:.3e}");
         }
         println!(" (m/s², rad/s)");
-        if !study.numerical_above_noise.is_empty() {
-            let axes: Vec<&str> = study
-                .numerical_above_noise
-                .iter()
-                .map(|&c| study::AXES[c])
-                .collect();
+        let above = scenario
+            .sensor
+            .as_ref()
+            .map_or(Vec::new(), |spec| study.numerical_above_noise(spec));
+        if !above.is_empty() {
+            let axes: Vec<&str> = above.iter().map(|&c| study::AXES[c]).collect();
             println!(
                 "warning: on {} the engine's own error is more than {} of the sensor's noise per sample; a fit of this record would take it for the rig's parameters: shorten [simulation] dt_ms",
                 axes.join(", "),

@@ -487,16 +487,16 @@ fn concentration(residual: &[f64], times_s: &[f64]) -> (f64, f64, f64) {
 
 /// Per axis, the record explained: its error against eq. 6.x, what the fitted twin's
 /// budget (`fitted`, a study of the fitted scenario with its budget) attributes it to,
-/// and what remains after the fit (`residual`, at `rate_hz`, at the record's `times_s`)
-/// against the sensor's stated noise `noise_rms`, and where in time it is concentrated.
+/// and what remains after the fit (`ident`'s residual, at `rate_hz`) against the
+/// sensor's stated noise `noise_rms`, and where in time it is concentrated.
 pub fn explain(
     comparison: &Comparison,
     fitted: &crate::study::Budget,
-    residual: &[Vec<f64>; 6],
-    times_s: &[f64],
+    ident: &super::Identification,
     noise_rms: &[f64; 6],
     rate_hz: f64,
 ) -> Vec<AxisExplanation> {
+    let (residual, times_s) = (&ident.residual, &ident.times_s);
     (0..6)
         .map(|c| {
             let amount = |v: f64| {

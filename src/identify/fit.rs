@@ -253,21 +253,7 @@ pub fn identify(
         .sum();
     let dof = (m - kept.len()).max(1) as f64;
     let chi2_per_dof = chi2 / dof;
-    // The noise where the fit does not reach: the record at rest before the move.
-    let at_rest: Vec<usize> = (0..record.times_s.len())
-        .filter(|&k| record.times_s[k] < theta[TIME_OFFSET] - REST_GUARD_S)
-        .collect();
-    let rest_noise = (at_rest.len() >= REST_SAMPLES).then(|| {
-        measured_noise(&std::array::from_fn(|c| {
-            at_rest.iter().map(|&k| record.values[c][k]).collect()
-        }))
-    });
-    let chi2_per_dof_at_rest = rest_noise.map(|rest| {
-        (0..6)
-            .map(|c| whiten(&residual[c], rest[c]).map(|e| e * e).sum::<f64>())
-            .sum::<f64>()
-            / dof
-    });
+    let (rest_noise, chi2_per_dof_at_rest) = at_rest(record, &theta, &residual, dof);
     let d = problem.sensitivities(&theta, &data.times_s)?;
     let info = information(&d, &noise);
     let v = DMatrix::from_fn(COUNT, kept.len(), |i, k| kept[k][i]);
@@ -279,32 +265,7 @@ pub fn identify(
     let full = (info.clone() * chi2_per_dof.recip())
         .try_inverse()
         .unwrap_or_else(|| DMatrix::from_element(COUNT, COUNT, f64::INFINITY));
-    // The model's error, as the final fit's Gauss–Newton step would move it: to the
-    // twin at a quarter of the physics step (one run there), and to the move without
-    // its first and last TRANSIENT_S (the same sensitivities, fewer samples).
-    let mut fine = problem.scenario.clone();
-    fine.simulation.dt_s /= crate::study::CONVERGENCE_REFINEMENT as f64;
-    let fine_problem = Problem::new(problem.model, &fine, problem.simulate_s)?;
-    let (coarse, finer) = (
-        problem.predict(&theta, &data.times_s)?,
-        fine_problem.predict(&theta, &data.times_s)?,
-    );
-    // The record less the finer twin is the residual less this; the residual's own
-    // part the final fit has already taken up.
-    let toward_fine: [Vec<f64>; 6] = std::array::from_fn(|c| {
-        coarse[c]
-            .iter()
-            .zip(&finer[c])
-            .map(|(a, b)| a - b)
-            .collect()
-    });
-    let everything = 0..data.times_s.len();
-    let engine = step_toward(&d, &toward_fine, &noise, &v, everything);
-    let first = theta[TIME_OFFSET] + TRANSIENT_S;
-    let last = theta[TIME_OFFSET] + duration - TRANSIENT_S;
-    let inner =
-        data.times_s.partition_point(|&t| t < first)..data.times_s.partition_point(|&t| t <= last);
-    let steady = step_toward(&d, &residual, &noise, &v, inner);
+    let (engine, steady) = model_error(problem, &theta, data, &d, &noise, &v, &residual)?;
     let estimates: Vec<Estimate> = (0..COUNT)
         .map(|i| {
             let p = PARAMETERS[i];
@@ -438,4 +399,68 @@ fn step_toward(
         Some(inverse) => (v * inverse * v.transpose() * g).iter().copied().collect(),
         None => vec![0.0; n],
     }
+}
+
+/// The noise of `record` at rest before the move, up to [`REST_GUARD_S`] before the
+/// command's start at `theta` (None with fewer than [`REST_SAMPLES`] samples), and the
+/// χ² per degree of freedom (`dof`) of `residual` against it.
+fn at_rest(
+    record: &Data,
+    theta: &[f64; COUNT],
+    residual: &[Vec<f64>; 6],
+    dof: f64,
+) -> (Option<Noise>, Option<f64>) {
+    let samples: Vec<usize> = (0..record.times_s.len())
+        .filter(|&k| record.times_s[k] < theta[TIME_OFFSET] - REST_GUARD_S)
+        .collect();
+    let noise = (samples.len() >= REST_SAMPLES).then(|| {
+        measured_noise(&std::array::from_fn(|c| {
+            samples.iter().map(|&k| record.values[c][k]).collect()
+        }))
+    });
+    let chi2 = noise.map(|rest| {
+        (0..6)
+            .map(|c| whiten(&residual[c], rest[c]).map(|e| e * e).sum::<f64>())
+            .sum::<f64>()
+            / dof
+    });
+    (noise, chi2)
+}
+
+/// The model's error at the fit `theta` (sensitivities `d`, kept directions `v`), as
+/// the final fit's Gauss–Newton step would move it (tolerance units): to the twin at a
+/// quarter of the physics step (one run there), and to the move without its first and
+/// last [`TRANSIENT_S`] (the same sensitivities, fewer samples).
+fn model_error(
+    problem: &Problem,
+    theta: &[f64; COUNT],
+    data: &Data,
+    d: &[[Vec<f64>; 6]],
+    noise: &Noise,
+    v: &DMatrix<f64>,
+    residual: &[Vec<f64>; 6],
+) -> Result<(Vec<f64>, Vec<f64>), StudyError> {
+    let mut fine = problem.scenario.clone();
+    fine.simulation.dt_s /= crate::study::CONVERGENCE_REFINEMENT as f64;
+    let fine_problem = Problem::new(problem.model, &fine, problem.simulate_s)?;
+    let (coarse, finer) = (
+        problem.predict(theta, &data.times_s)?,
+        fine_problem.predict(theta, &data.times_s)?,
+    );
+    // The record less the finer twin is the residual less this; the residual's own
+    // part the final fit has already taken up.
+    let toward_fine: [Vec<f64>; 6] = std::array::from_fn(|c| {
+        coarse[c]
+            .iter()
+            .zip(&finer[c])
+            .map(|(a, b)| a - b)
+            .collect()
+    });
+    let engine = step_toward(d, &toward_fine, noise, v, 0..data.times_s.len());
+    let duration = problem.scenario.profile.duration_s;
+    let first = theta[TIME_OFFSET] + TRANSIENT_S;
+    let last = theta[TIME_OFFSET] + duration - TRANSIENT_S;
+    let inner =
+        data.times_s.partition_point(|&t| t < first)..data.times_s.partition_point(|&t| t <= last);
+    Ok((engine, step_toward(d, residual, noise, v, inner)))
 }

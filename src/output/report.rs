@@ -98,11 +98,13 @@ pub fn json(study: &Study, scenario: &Scenario) -> Value {
     });
     if let Some(numerical) = &study.numerical_rms {
         report["fidelity"]["numerical_rms"] = per_axis(numerical);
-        report["fidelity"]["numerical_above_noise"] = study
-            .numerical_above_noise
-            .iter()
-            .map(|&c| crate::study::AXES[c])
-            .collect();
+        if let Some(spec) = &scenario.sensor {
+            report["fidelity"]["numerical_above_noise"] = study
+                .numerical_above_noise(spec)
+                .iter()
+                .map(|&c| crate::study::AXES[c])
+                .collect();
+        }
     }
     if let Some(b) = &study.budget {
         let budget: Map<String, Value> = Source::ALL

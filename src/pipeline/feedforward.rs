@@ -39,6 +39,17 @@ fn bodies(model: &RigModel, x: &Vector6<f64>) -> Vec<(Vector3<f64>, Rotation3<f6
         .collect()
 }
 
+/// Per link with mass, in [`bodies`]'s order: its mass (kg) and its inertia about its
+/// centre of mass in its inertial frame (kg·m²).
+fn masses(model: &RigModel) -> Vec<(f64, Matrix3<f64>)> {
+    model
+        .links
+        .iter()
+        .filter(|l| l.mass_kg > 0.0)
+        .map(|l| (l.mass_kg, l.inertia_kg_m2))
+        .collect()
+}
+
 /// The rotation vector turning `from` into `to` (world axes, rad), through the
 /// quaternion: a rotation matrix's own angle, an arccosine of its trace, is not finite
 /// for the rounding of a turn this small.
@@ -55,12 +66,7 @@ pub fn model_efforts(
     times: &[f64],
     gravity_z_m_s2: f64,
 ) -> Vec<Option<[f64; 6]>> {
-    let masses: Vec<(f64, Matrix3<f64>)> = model
-        .links
-        .iter()
-        .filter(|l| l.mass_kg > 0.0)
-        .map(|l| (l.mass_kg, l.inertia_kg_m2))
-        .collect();
+    let masses = masses(model);
     let gravity = Vector3::new(0.0, 0.0, gravity_z_m_s2);
     times
         .par_iter()
@@ -123,12 +129,7 @@ pub fn model_efforts(
 /// it is rapier's measured one to 3e-6 of its largest entry.
 pub fn plate_mobility(model: &RigModel, pose: &Pose) -> Option<Matrix6<f64>> {
     let x = pose.to_vector();
-    let masses: Vec<(f64, Matrix3<f64>)> = model
-        .links
-        .iter()
-        .filter(|l| l.mass_kg > 0.0)
-        .map(|l| (l.mass_kg, l.inertia_kg_m2))
-        .collect();
+    let masses = masses(model);
     let plate = model
         .links
         .iter()

@@ -77,6 +77,20 @@ pub const CONVERGENCE_REFINEMENT: usize = 4;
 /// `--convergence` warns of the engine's own error on an axis: a tenth (issue #25).
 pub const NUMERICAL_SHARE_OF_NOISE: f64 = 0.1;
 
+impl Study {
+    /// The axes (indices into [`AXES`]) whose numerical error is more than
+    /// [`NUMERICAL_SHARE_OF_NOISE`] of `spec`'s noise per sample: where the engine's own
+    /// error could pass for a parameter in a fit. Empty without the convergence run.
+    pub fn numerical_above_noise(&self, spec: &ImuSpec) -> Vec<usize> {
+        let noise = spec.noise_rms();
+        self.numerical_rms.map_or(Vec::new(), |rms| {
+            (0..6)
+                .filter(|&c| rms[c] > NUMERICAL_SHARE_OF_NOISE * noise[c])
+                .collect()
+        })
+    }
+}
+
 impl Default for Options {
     /// The budget, no frames: what `twin scenario` needs without a recording.
     fn default() -> Self {
@@ -130,10 +144,6 @@ pub struct Study {
     /// axis, the RMS change of the noiseless record when the full run's step is made
     /// [`CONVERGENCE_REFINEMENT`] times finer (m/s², rad/s).
     pub numerical_rms: Option<[f64; 6]>,
-    /// The axes (indices into [`AXES`]) whose numerical error is more than
-    /// [`NUMERICAL_SHARE_OF_NOISE`] of the sensor's noise per sample: where the
-    /// engine's own error could pass for a parameter in a fit.
-    pub numerical_above_noise: Vec<usize>,
     /// Every physics step of the full run (the budget's variants are not kept).
     pub trace: Vec<StepTrace>,
     /// The full run's link poses at [`Options::frames_per_s`].

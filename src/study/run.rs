@@ -11,9 +11,7 @@ use super::budget::{Reference, budget_variants, error_budget, sensor_without};
 use super::daq::{DaqClock, channels, record};
 use super::motion::{MotionKind, physics_motion, plate_motions};
 use super::results::Source;
-use super::results::{
-    CONVERGENCE_REFINEMENT, NUMERICAL_SHARE_OF_NOISE, Options, Study, StudyError, check_mounting,
-};
+use super::results::{CONVERGENCE_REFINEMENT, Options, Study, StudyError, check_mounting};
 use crate::model::RigModel;
 use crate::physics::PlateMotion;
 use crate::pipeline::profile::{self, Trajectory};
@@ -135,12 +133,6 @@ pub fn run(
         axes,
         budget,
         budget_vs_expected,
-        numerical_above_noise: numerical_rms.map_or(Vec::new(), |rms| {
-            let noise = spec.noise_rms();
-            (0..6)
-                .filter(|&c| rms[c] > NUMERICAL_SHARE_OF_NOISE * noise[c])
-                .collect()
-        }),
         numerical_rms,
         loop_closure_max_m: full.loop_closure_max_m,
         plate_tracking_rms_m: (full.tracking_sq_m2 / steps.max(1) as f64).sqrt(),

@@ -107,17 +107,11 @@ class CardRig(ref.Rig):
         self.kd = self.kd * gain_scale
         self.card, self.seg = None, -1
 
-    def control(self, m, d):
+    def setpoint(self, d):
+        """The card's set-point and rate at d.time on the current segment."""
         if self.card is None:
-            qsp, vsp = self.hold, np.zeros(6)
-        else:
-            qsp, vsp = self.card.eval(self.seg, d.time)
-        f = self.kp * (qsp - d.qpos[self.qadr]) + self.kd * (vsp - d.qvel[self.dadr])
-        sat = np.abs(f) > self.effort
-        if sat.any():
-            self.saturated += sat
-            f = np.clip(f, -self.effort, self.effort)
-        d.qfrc_applied[self.dadr] = f
+            return self.hold, np.zeros(6)
+        return self.card.eval(self.seg, d.time)
 
     def sensed(self, t):
         """Forward at time t (the current segment's law), then specific force and body

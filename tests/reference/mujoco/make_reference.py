@@ -304,12 +304,15 @@ class Rig:
         self.saturated = np.zeros(6, dtype=int)
         self.last_effort = np.zeros(6)
 
+    def setpoint(self, d):
+        """The set-point and its rate at d.time."""
+        if self.spline is None:
+            return self.hold, np.zeros(6)
+        return self.spline(d.time)
+
     def control(self, m, d):
         """The servo law, evaluated at every force evaluation (each RK4 stage)."""
-        if self.spline is None:
-            qsp, vsp = self.hold, np.zeros(6)
-        else:
-            qsp, vsp = self.spline(d.time)
+        qsp, vsp = self.setpoint(d)
         f = self.kp * (qsp - d.qpos[self.qadr]) + self.kd * (vsp - d.qvel[self.dadr])
         sat = np.abs(f) > self.effort
         if sat.any():
