@@ -487,11 +487,11 @@ fn the_convergence_check_warns_where_the_engines_error_nears_the_sensors_noise()
     let study = twin::study::run(&model, &scenario, 10.0, options).unwrap();
     let numerical = study.numerical_rms.expect("asked for");
     let noise = scenario.sensor.as_ref().unwrap().noise_rms();
-    let above = study.numerical_above_noise(scenario.sensor.as_ref().unwrap());
+    let flagged = study.numerical_above_noise(scenario.sensor.as_ref().unwrap());
     for c in 0..6 {
         let above = numerical[c] > twin::study::NUMERICAL_SHARE_OF_NOISE * noise[c];
         assert_eq!(
-            above.contains(&c),
+            flagged.contains(&c),
             above,
             "{}: {:.2e} against noise {:.2e}",
             twin::study::AXES[c],
@@ -500,7 +500,7 @@ fn the_convergence_check_warns_where_the_engines_error_nears_the_sensors_noise()
         );
     }
     assert!(
-        above.contains(&1),
-        "{above:?}: {numerical:?} against {noise:?}"
+        flagged.contains(&1),
+        "{flagged:?}: {numerical:?} against {noise:?}"
     );
 }
