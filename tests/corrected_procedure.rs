@@ -172,13 +172,22 @@ fn regress_shows_each_fix_in_turn_and_the_last_leaves_the_sensors_own_error() {
         std::path::Path::new(&common::repo_path("scenarios")),
     )
     .expect("the rows");
-    // As run against eq. 6.2, then against the expectation with each fix added.
+    // As run against eq. 6.2, then against the expectation with each fix added: each
+    // row can fail (a fix making an axis worse than the row before beyond
+    // FIX_NOT_WORSE), and each is the README's table row to the digit it states.
     assert_eq!(rows.len(), 1 + twin::regress::CORRECTIONS.len());
-    assert!(
-        rows.iter()
-            .all(|r| r.verdict != twin::regress::Verdict::Fail),
-        "{rows:#?}"
-    );
+    let labels =
+        std::iter::once("against eq. 6.2, as the thesis ran it").chain(twin::regress::CORRECTIONS);
+    for (row, label) in rows.iter().zip(labels) {
+        println!("{label}: {} ({})", row.twin, row.deviation);
+        assert_eq!(row.verdict, twin::regress::Verdict::Pass, "{row:#?}");
+        let measured: Vec<f64> = row
+            .twin
+            .split_whitespace()
+            .filter_map(|w| w.parse().ok())
+            .collect();
+        common::assert_as_the_readme_states(label, &measured);
+    }
 }
 
 #[test]

@@ -464,12 +464,7 @@ impl SimRig {
 
     /// The acceleration feed-forward gain of actuator `c`.
     fn feedforward_gain(&self, c: usize) -> f64 {
-        let g = &self.options.gains;
-        if self.actuators[c].prismatic {
-            g.prismatic_ka_n_s2_m
-        } else {
-            g.revolute_ka_nm_s2_rad
-        }
+        self.options.gains.of_joint(self.actuators[c].prismatic).2
     }
 
     /// One step with the six actuators applying `effort` (N, N·m) directly, servos off;
@@ -811,12 +806,8 @@ impl SimRig {
     }
 
     fn gains_of(&self, a: &Actuator) -> (f64, f64) {
-        let gains = &self.options.gains;
-        if a.prismatic {
-            (gains.prismatic_kp_n_m, gains.prismatic_kd_n_s_m)
-        } else {
-            (gains.revolute_kp_nm_rad, gains.revolute_kd_nm_s_rad)
-        }
+        let (kp, kd, _) = self.options.gains.of_joint(a.prismatic);
+        (kp, kd)
     }
 
     /// Applies a generalized force on an actuated joint as body forces: along the

@@ -87,6 +87,30 @@ pub struct ServoGains {
     pub revolute_ka_nm_s2_rad: f64,
 }
 
+impl ServoGains {
+    /// A joint's (Kp, Kd, Ka): the prismatic gains or the revolute ones.
+    pub fn of_joint(&self, prismatic: bool) -> (f64, f64, f64) {
+        if prismatic {
+            (
+                self.prismatic_kp_n_m,
+                self.prismatic_kd_n_s_m,
+                self.prismatic_ka_n_s2_m,
+            )
+        } else {
+            (
+                self.revolute_kp_nm_rad,
+                self.revolute_kd_nm_s_rad,
+                self.revolute_ka_nm_s2_rad,
+            )
+        }
+    }
+
+    /// Each actuator's (Kp, Kd, Ka) in the order [d1 d2 d3 θ1 θ2 θ3].
+    pub fn per_actuator(&self) -> [(f64, f64, f64); 6] {
+        std::array::from_fn(|c| self.of_joint(c < 3))
+    }
+}
+
 impl Default for ServoGains {
     fn default() -> Self {
         Self {

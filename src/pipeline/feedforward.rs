@@ -12,7 +12,7 @@
 //! link poses: in X by 10⁻⁶, in time by 1 ms (errors ~10⁻⁸ and (ω · 1 ms)² ≈ 10⁻⁴ of
 //! the effort at the thesis's 10 rad/s).
 
-use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Complex, Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 use rayon::prelude::*;
 
 use crate::model::kinematics::{self, link_poses};
@@ -119,24 +119,13 @@ pub fn model_efforts(
         .collect()
 }
 
-/// The plate's mobility in the rig's own model at `pose`: column c is the plate's
-/// centre-of-mass acceleration and angular acceleration (world axes) per unit effort
-/// of actuator c, from rest (gravity and the motion's own terms apart). By virtual
-/// work, as [`model_efforts`]: with Jc_b = ∂c_b/∂X and Jθ_b = ∂θ_b/∂X of each link
-/// with mass, the rig's inertia in X is H = Σ_b m_b Jc_bᵀ Jc_b + Jθ_bᵀ I_b Jθ_b, the
-/// actuators' generalised force Jᵀ τ, so Ẍ = H⁻¹ Jᵀ τ and the plate's accelerations
-/// are [Jc; Jθ]_plate Ẍ. `None` where the pose is singular. At the mixed test's start
-/// it is rapier's measured one to 3e-6 of its largest entry.
-pub fn plate_mobility(model: &RigModel, pose: &Pose) -> Option<Matrix6<f64>> {
-    let x = pose.to_vector();
+/// The rig's inertia in the pose coordinates X = [P α β γ] at `x`, by virtual work as
+/// [`model_efforts`]: with Jc_b = ∂c_b/∂X and Jθ_b = ∂θ_b/∂X of each link with mass,
+/// H = Σ_b m_b Jc_bᵀ Jc_b + Jθ_bᵀ I_b Jθ_b. Also each link's [Jc; Jθ], in
+/// [`bodies`]'s order.
+fn inertia_in_pose(model: &RigModel, x: &Vector6<f64>) -> (Matrix6<f64>, Vec<Matrix6<f64>>) {
     let masses = masses(model);
-    let plate = model
-        .links
-        .iter()
-        .take(model.plate_link)
-        .filter(|l| l.mass_kg > 0.0)
-        .count();
-    let here = bodies(model, &x);
+    let here = bodies(model, x);
     // Per link, its 6 × 6 [Jc; Jθ] by central differences of the poses.
     let mut jacobians = vec![Matrix6::zeros(); masses.len()];
     for c in 0..6 {
@@ -162,7 +151,56 @@ pub fn plate_mobility(model: &RigModel, pose: &Pose) -> Option<Matrix6<f64>> {
             .copy_from(&(r * local * r.transpose()));
         inertia += jacobians[b].transpose() * m * jacobians[b];
     }
+    (inertia, jacobians)
+}
+
+/// The plate's mobility in the rig's own model at `pose`: column c is the plate's
+/// centre-of-mass acceleration and angular acceleration (world axes) per unit effort
+/// of actuator c, from rest (gravity and the motion's own terms apart). With the
+/// rig's inertia H in X ([`inertia_in_pose`]) and the actuators' generalised force
+/// Jᵀ τ, Ẍ = H⁻¹ Jᵀ τ, and the plate's accelerations are [Jc; Jθ]_plate Ẍ. `None`
+/// where the pose is singular. At the mixed test's start it is rapier's measured one
+/// to 3e-6 of its largest entry.
+pub fn plate_mobility(model: &RigModel, pose: &Pose) -> Option<Matrix6<f64>> {
+    let plate = model
+        .links
+        .iter()
+        .take(model.plate_link)
+        .filter(|l| l.mass_kg > 0.0)
+        .count();
+    let (inertia, jacobians) = inertia_in_pose(model, &pose.to_vector());
     let jacobian = kinematics::jacobian(&model.geometry, pose);
     let accel = inertia.lu().solve(&jacobian.transpose())?;
     Some(jacobians[plate] * accel)
+}
+
+/// The servos' closed loop linearised at `pose`, at the angular frequency `omega_rad_s`:
+/// the plate pose's response X = G(jω) X_sp to a sinusoidal set-point (column c: a unit
+/// set-point in coordinate c of [P α β γ]). Each actuator's law
+/// Kp (q_sp − q) + Kd (q̇_sp − q̇) + Ka q̈_sp drives the rig's inertia H through q = J X,
+/// so (Jᵀ Z_fb J − ω² H) G = Jᵀ Z_sp J with Z_fb = Kp + jωKd and Z_sp = Z_fb − ω² Ka per
+/// actuator. Gravity's stiffness and the motion's own terms are left out: at the
+/// thesis's amplitudes they are below 10⁻³ of Kp. `law` is each actuator's (Kp, Kd, Ka)
+/// in [`model_efforts`]'s order (`ServoGains::of_joint`). `None` where the pose is
+/// singular.
+pub fn servo_response(
+    model: &RigModel,
+    pose: &Pose,
+    law: &[(f64, f64, f64); 6],
+    omega_rad_s: f64,
+) -> Option<Matrix6<Complex<f64>>> {
+    let (inertia, _) = inertia_in_pose(model, &pose.to_vector());
+    let j = kinematics::jacobian(&model.geometry, pose).map(|v| Complex::new(v, 0.0));
+    let w = omega_rad_s;
+    let (feedback, setpoint): (Vec<_>, Vec<_>) = law
+        .iter()
+        .map(|&(kp, kd, ka)| {
+            let fb = Complex::new(kp, w * kd);
+            (fb, fb - w * w * ka)
+        })
+        .unzip();
+    let diag = |z: &[Complex<f64>]| Matrix6::from_diagonal(&Vector6::from_column_slice(z));
+    let jt = j.transpose();
+    let lhs = jt * diag(&feedback) * j - inertia.map(|v| Complex::new(w * w * v, 0.0));
+    lhs.lu().solve(&(jt * diag(&setpoint) * j))
 }

@@ -21,6 +21,12 @@ pub const FIG_6_1_SCENARIOS: [(&str, &str); 6] = [
 pub const THESIS_LAG_PER_PERIOD_DEG: &str = "4.26";
 /// How closely the lag derived from the simulation must match 2π(T_actual/T_commanded − 1).
 pub const LAG_TOLERANCE_DEG: f64 = 0.05;
+/// How closely the simulated amplitude ratio of Fig. 6.1 must match the servos' closed
+/// loop linearised at the start pose ([`crate::pipeline::feedforward::servo_response`]):
+/// what the linearisation leaves out (gravity's stiffness, the start's transient in the
+/// fit, the card's interpolation, the rig's nonlinearity at 5°) is below it (measured:
+/// 0.0014 at most, on roll and pitch; 0.0001–0.001 on the translations and yaw).
+pub const AMPLITUDE_VS_LOOP: f64 = 0.002;
 
 /// What a single-axis run shows: the phase the simulated encoder loses per period of
 /// its own motion against the command, and the plate's amplitude against the command's.
@@ -32,6 +38,9 @@ pub struct SingleAxisResult {
     pub expected_lag_deg: f64,
     /// Plate oscillation amplitude over commanded amplitude, in the moving coordinate.
     pub amplitude_ratio: f64,
+    /// The same ratio from the servos' closed loop linearised at the start pose
+    /// ([`crate::pipeline::feedforward::servo_response`]) at the played frequency.
+    pub predicted_amplitude_ratio: f64,
     /// The encoder the lag was read from.
     pub joint: String,
 }
@@ -140,7 +149,15 @@ pub fn single_axis(
         .map(|s| (s.time_s / stretch, s.plate.to_vector()[coordinate]))
         .collect();
     let amplitude_ratio = fit_sinusoid(&played, OMEGA).0 / fit_sinusoid(&command, OMEGA).0;
+    let response = crate::pipeline::feedforward::servo_response(
+        model,
+        &trajectory.samples[0].pose,
+        &scenario.simulation.gains.per_actuator(),
+        OMEGA / stretch,
+    )
+    .ok_or("the start pose is singular")?;
     Ok(SingleAxisResult {
+        predicted_amplitude_ratio: response[(coordinate, coordinate)].norm(),
         lag_per_period_deg: lag.to_degrees(),
         expected_lag_deg: (2.0 * PI * (stretch - 1.0)).to_degrees(),
         amplitude_ratio,
@@ -176,18 +193,33 @@ pub fn chapter6_single_axis(
                 format!("the simulated lag is not 2π(10.12/10 − 1) = {:.3}° within ±{LAG_TOLERANCE_DEG}°", r.expected_lag_deg)
             },
         });
-        let short = r.amplitude_ratio < 1.0;
+        let off = r.amplitude_ratio - r.predicted_amplitude_ratio;
+        let loop_holds = off.abs() <= AMPLITUDE_VS_LOOP;
         rows.push(Row {
             figure: figure.to_string(),
             quantity: format!("{name} plate amplitude / command"),
             thesis: "falls short".into(),
             twin: format!("{:.4}", r.amplitude_ratio),
-            deviation: format!("{:+.2} %", (r.amplitude_ratio - 1.0) * 100.0),
-            verdict: if short { Verdict::Pass } else { Verdict::DocumentedDeviation },
-            reason: if short {
+            deviation: format!(
+                "{:+.2} % (the servo loop linearised: {:+.2} %, within ±{:.2} %)",
+                (r.amplitude_ratio - 1.0) * 100.0,
+                (r.predicted_amplitude_ratio - 1.0) * 100.0,
+                AMPLITUDE_VS_LOOP * 100.0
+            ),
+            verdict: match (loop_holds, r.amplitude_ratio < 1.0) {
+                (false, _) => Verdict::Fail,
+                (true, true) => Verdict::Pass,
+                (true, false) => Verdict::DocumentedDeviation,
+            },
+            reason: if !loop_holds {
+                format!(
+                    "the simulated amplitude is not the servo loop's linearised response {:.4} within ±{AMPLITUDE_VS_LOOP}",
+                    r.predicted_amplitude_ratio
+                )
+            } else if r.amplitude_ratio < 1.0 {
                 String::new()
             } else {
-                "the twin's servos are ideal PD loops (no friction, backlash or current limit), which at 10 rad/s amplify by about 1/(1 − mω²/Kp) instead of falling short".into()
+                "the twin's servos are ideal PD loops (no friction, backlash or current limit): at 10 rad/s the loop on the rig's inertia amplifies, |(Kp + jωKd)/(Kp − ω²M + jωKd)| > 1, instead of falling short".into()
             },
         });
         if k == 0 {

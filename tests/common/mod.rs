@@ -39,3 +39,40 @@ pub fn one_line_error(out: &std::process::Output) -> String {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     err
 }
+
+/// The numbers of README.md's table row whose first cell is `label`, each with half a
+/// unit of its last digit: the precision the README states it to.
+pub fn readme_row(label: &str) -> Vec<(f64, f64)> {
+    let readme = std::fs::read_to_string(repo_path("README.md")).expect("README.md reads");
+    let line = readme
+        .lines()
+        .find(|l| l.starts_with(&format!("| {label} |")))
+        .unwrap_or_else(|| panic!("README.md has no table row `| {label} |`"));
+    line.split('|')
+        .skip(2)
+        .flat_map(|cell| cell.split_whitespace())
+        .filter_map(|word| {
+            let value: f64 = word.parse().ok()?;
+            let decimals = word.split_once('.').map_or(0, |(_, d)| d.len());
+            Some((value, 0.5 * 10f64.powi(-(decimals as i32))))
+        })
+        .collect()
+}
+
+/// Asserts that `measured` are the numbers README.md states in the row `label`, each to
+/// the precision it is stated to.
+pub fn assert_as_the_readme_states(label: &str, measured: &[f64]) {
+    let stated = readme_row(label);
+    assert_eq!(
+        stated.len(),
+        measured.len(),
+        "README row `{label}`: {stated:?} against {measured:?}"
+    );
+    for (k, (&(value, half_unit), &m)) in stated.iter().zip(measured).enumerate() {
+        assert!(
+            (m - value).abs() <= half_unit * (1.0 + 1e-9),
+            "README row `{label}`, number {}: it states {value}, the twin measures {m}",
+            k + 1
+        );
+    }
+}
