@@ -174,11 +174,14 @@ fn the_noise_contribution_is_the_presets() {
 /// and the step's differences.
 #[test]
 fn the_budget_accounts_for_the_error() {
-    // What one-at-a-time removal may leave unexplained, as a fraction of the error.
-    const REMAINDER_FRACTION: f64 = 0.25;
-    // With nothing left to cause error: a tenth of a mg, a hundredth of a °/s.
-    const ALL_REMOVED_ACCEL_M_S2: f64 = 1e-3;
-    const ALL_REMOVED_RATE_RAD_S: f64 = 1.7e-4;
+    // What one-at-a-time removal may leave unexplained, as a fraction of the error:
+    // the README's "at most 20 %" (measured: az 0.198, ax 0.100, the rates 0.03).
+    const REMAINDER_FRACTION: f64 = 0.20;
+    // With nothing left to cause error, the README's 1.2e-5 m/s² and 8e-5 rad/s (the
+    // card's interpolation of the 1 ms points and the step's differences), each to the
+    // half unit of the digit it states.
+    const ALL_REMOVED_ACCEL_M_S2: (f64, f64) = (1.2e-5, 0.05e-5);
+    const ALL_REMOVED_RATE_RAD_S: (f64, f64) = (8e-5, 0.5e-5);
     let s = mixed6();
     let b = s.budget.as_ref().unwrap();
     for c in 0..6 {
@@ -190,18 +193,59 @@ fn the_budget_accounts_for_the_error() {
             b.remainder[c],
             b.total[c]
         );
-        let floor = if c < 3 {
+        let (stated, half_unit) = if c < 3 {
             ALL_REMOVED_ACCEL_M_S2
         } else {
             ALL_REMOVED_RATE_RAD_S
         };
         assert!(
-            b.all_removed[c] <= floor,
-            "{}: {:e}",
+            (b.all_removed[c] - stated).abs() <= half_unit,
+            "{}: with every source removed {:e}, the README states {stated:e}",
             AXES[c],
             b.all_removed[c]
         );
     }
+}
+
+/// The README's table of what the twin finds on the mixed test: per acceleration axis
+/// the error against eq. 6.2, its dominant source and the next, named and to the digit
+/// printed; for the rates the ranges the README gives.
+#[test]
+fn the_budget_is_the_readmes_table() {
+    let s = mixed6();
+    let b = s.budget.as_ref().unwrap();
+    let names = [
+        ("ax", Source::GravityProjection, Source::ContourClock),
+        ("ay", Source::GravityProjection, Source::LeverArm),
+        ("az", Source::ContourClock, Source::LeverArm),
+    ];
+    for (c, (axis, first, second)) in names.into_iter().enumerate() {
+        let ranked = b.ranked(c);
+        assert_eq!(
+            (ranked[0].0, ranked[1].0),
+            (first, second),
+            "{}",
+            b.conclusion(c)
+        );
+        common::assert_as_the_readme_states(axis, &[b.total[c], ranked[0].1, ranked[1].1]);
+    }
+    // | wx, wy, wz | 0.039–0.041 rad/s | contour_clock 0.030–0.033 | noise 0.010–0.014 |
+    let range = |v: &dyn Fn(usize) -> f64| {
+        let r = (3..6).map(v).map(|x| (x * 1000.0).round() / 1000.0);
+        r.clone().fold(f64::INFINITY, f64::min)..=r.fold(0.0, f64::max)
+    };
+    assert_eq!(range(&|c| b.total[c]), 0.039..=0.041);
+    for c in 3..6 {
+        let ranked = b.ranked(c);
+        assert_eq!(
+            (ranked[0].0, ranked[1].0),
+            (Source::ContourClock, Source::Noise),
+            "{}",
+            b.conclusion(c)
+        );
+    }
+    assert_eq!(range(&|c| b.ranked(c)[0].1), 0.030..=0.033);
+    assert_eq!(range(&|c| b.ranked(c)[1].1), 0.010..=0.014);
 }
 
 /// Over three periods the card's 10.12 ms clock puts the motion 0.9 ms behind per

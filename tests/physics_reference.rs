@@ -44,6 +44,26 @@ const ACCURACY_AT_QUARTER_STEP_OF_SIGNAL: f64 = ACCURACY_OF_SIGNAL / 10.0;
 /// quarter (measured 0.19 / 0.39 / 0.28 % on ax, ay, az before issue #25 integrated the
 /// jump; 0.05–0.08 % after the first 40 ms, as the whole record now is).
 const NUMERICAL_SHARE_OF_SIGNAL: f64 = 0.005;
+/// What README.md states the default twin measures against the reference, per group
+/// of channels (indices into [`CHANNELS`]): the largest RMS difference (% of the
+/// signal) and the largest delay (ms), each to the precision printed (half a unit of
+/// its last digit): encoders and plate pose 0.0008–0.030 %, ≤ 0.01 ms; accelerometer
+/// 0.053 / 0.097 / 0.084 %, ≤ 0.015 ms; gyros 0.009–0.053 %, ≤ 0.002 ms.
+const STATED_BY_THE_README: [(std::ops::Range<usize>, f64, f64); 5] = [
+    (0..12, 0.030, 0.01),
+    (12..13, 0.053, 0.015),
+    (13..14, 0.097, 0.015),
+    (14..15, 0.084, 0.015),
+    (15..18, 0.053, 0.002),
+];
+/// Half a unit of the README's last digit of a percentage (0.001 %) and of a delay.
+const STATED_HALF_UNIT_PCT: f64 = 0.0005;
+const STATED_HALF_UNIT_MS: f64 = 0.0005;
+/// `fidelity.numerical_rms` on `mixed6` as README.md states it: 0.00039 / 0.00058 /
+/// 0.00055 m/s² (to 0.000005), and 0.00002–0.0001 rad/s on the rates.
+const STATED_NUMERICAL_ACCEL_M_S2: [f64; 3] = [0.00039, 0.00058, 0.00055];
+const STATED_NUMERICAL_HALF_UNIT_M_S2: f64 = 0.000005;
+const STATED_NUMERICAL_RATES_RAD_S: std::ops::RangeInclusive<f64> = 0.000015..=0.00015;
 /// The reference's step (s) between rows.
 const ROW_S: f64 = 1e-3;
 
@@ -176,6 +196,17 @@ fn the_default_twin_matches_the_converged_reference_without_delay() {
     let result = compare(&twin_record(|o| o), &want);
     let report = table("twin (defaults) vs MuJoCo RK4 0.05 ms", &result);
     eprintln!("{report}");
+    for (channels, percent, delay_ms) in STATED_BY_THE_README {
+        let worst = |f: &dyn Fn(&(f64, f64)) -> f64| {
+            result[channels.clone()].iter().map(f).fold(0.0, f64::max)
+        };
+        let (off, late) = (worst(&|r| 100.0 * r.0), worst(&|r| 1e3 * r.1.abs()));
+        assert!(
+            off <= percent + STATED_HALF_UNIT_PCT && late <= delay_ms + STATED_HALF_UNIT_MS,
+            "{}…: {off:.4} %, {late:.4} ms; the README states {percent} %, ≤ {delay_ms} ms\n{report}",
+            CHANNELS[channels.start]
+        );
+    }
     for (c, (fraction, delay)) in result.iter().enumerate() {
         assert!(
             *fraction <= ACCURACY_OF_SIGNAL,
@@ -260,6 +291,24 @@ fn the_study_reports_the_engines_own_error() {
         study.numerical_rms
     );
     let numerical = study.numerical_rms.expect("asked for");
+    for c in 0..3 {
+        assert!(
+            (numerical[c] - STATED_NUMERICAL_ACCEL_M_S2[c]).abs()
+                <= STATED_NUMERICAL_HALF_UNIT_M_S2,
+            "{}: numerical share {:.6} m/s², the README states {}",
+            twin::study::AXES[c],
+            numerical[c],
+            STATED_NUMERICAL_ACCEL_M_S2[c]
+        );
+    }
+    for c in 3..6 {
+        assert!(
+            STATED_NUMERICAL_RATES_RAD_S.contains(&numerical[c]),
+            "{}: numerical share {:e} rad/s, the README states 0.00002–0.0001",
+            twin::study::AXES[c],
+            numerical[c]
+        );
+    }
     for (c, (value, axis)) in numerical.iter().zip(&study.axes).enumerate() {
         let signal = axis.rms_thesis;
         assert!(
@@ -472,13 +521,11 @@ fn the_twins_sensor_record_matches_the_reference_at_every_corner_of_the_card() {
 #[test]
 fn the_convergence_check_warns_where_the_engines_error_nears_the_sensors_noise() {
     // Issue #25: `twin scenario --convergence` names the axes whose numerical share is
-    // more than a tenth of the sensor's noise per sample. The linear card at a 2 ms step
-    // (the DAQ at 500 Hz) is past it on ay.
+    // more than a tenth of the sensor's noise per sample. The linear card at the default
+    // step is past it on ay, 0.0035 m/s² as the README states.
     let model = RigModel::load(root().join("models/sp100d.urdf")).unwrap();
     let mut scenario = Scenario::load(root().join("scenarios/mixed6.toml")).unwrap();
     scenario.controller.interpolation = twin::pipeline::card::Interpolation::Linear;
-    scenario.simulation.dt_s = 2e-3;
-    scenario.sensor.as_mut().unwrap().daq.sample_rate_hz = 500.0;
     let options = twin::study::Options {
         budget: false,
         convergence: true,
@@ -486,7 +533,26 @@ fn the_convergence_check_warns_where_the_engines_error_nears_the_sensors_noise()
     };
     let study = twin::study::run(&model, &scenario, 10.0, options).unwrap();
     let numerical = study.numerical_rms.expect("asked for");
+    assert!(
+        (numerical[1] - 0.0035).abs() <= 0.00005,
+        "ay: {:e}",
+        numerical[1]
+    );
     let noise = scenario.sensor.as_ref().unwrap().noise_rms();
+    // The AR10's noise per sample, N √(π f_c/2), as the README states it: 0.026 m/s²
+    // and 0.0097 rad/s.
+    for c in 0..6 {
+        let (stated, half_unit) = if c < 3 {
+            (0.026, 0.0005)
+        } else {
+            (0.0097, 0.00005)
+        };
+        assert!(
+            (noise[c] - stated).abs() <= half_unit,
+            "{c}: {:e}",
+            noise[c]
+        );
+    }
     let flagged = study.numerical_above_noise(scenario.sensor.as_ref().unwrap());
     for c in 0..6 {
         let above = numerical[c] > twin::study::NUMERICAL_SHARE_OF_NOISE * noise[c];

@@ -241,3 +241,66 @@ fn the_same_input_gives_the_same_run() {
     };
     assert_eq!(run(), run());
 }
+
+/// What README.md states `twin sim scenarios/mixed6.toml` measures, each as `twin sim`
+/// prints it (its line's label), as the README writes it, and to the precision the
+/// README states: half a unit of its last digit.
+const STATED_BY_THE_README: [(&str, &str, f64, f64); 4] = [
+    (
+        "loop-closure gap, largest",
+        "gap over the mixed six-axis run: 0.093 µm",
+        0.093e-6,
+        0.0005e-6,
+    ),
+    (
+        "FK of encoders vs plate, largest",
+        "simulated plate: 0.041 µm",
+        0.041e-6,
+        0.0005e-6,
+    ),
+    (
+        "static efforts vs virtual work",
+        "virtual-work analysis: 1.8e-9",
+        1.8e-9,
+        0.05e-9,
+    ),
+    (
+        "plate-acceleration noise at rest",
+        "at rest: 2.1e-12 m/s² RMS",
+        2.1e-12,
+        0.05e-12,
+    ),
+];
+
+#[test]
+fn twin_sim_measures_what_the_readme_states() {
+    // The README's numbers for the physics twin (closures, FK, the settled efforts
+    // against virtual work, the readout at rest) are `twin sim`'s on the mixed test;
+    // the targets above are the issue's, these the twin's own, to the digit stated.
+    let readme = std::fs::read_to_string(common::repo_path("README.md")).unwrap();
+    let readme = readme.split_whitespace().collect::<Vec<_>>().join(" ");
+    let out = common::twin(&["sim", &common::repo_path("scenarios/mixed6.toml")]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let printed =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    for (label, text, stated, half_unit) in STATED_BY_THE_README {
+        assert!(readme.contains(text), "README.md no longer states `{text}`");
+        let line = printed
+            .lines()
+            .find(|l| l.trim_start().starts_with(label))
+            .unwrap_or_else(|| panic!("`twin sim` prints no `{label}`:\n{printed}"));
+        let measured: f64 = line[line.find(label).unwrap() + label.len()..]
+            .split_whitespace()
+            .next()
+            .and_then(|w| w.parse().ok())
+            .unwrap_or_else(|| panic!("no number in `{line}`"));
+        assert!(
+            (measured - stated).abs() <= half_unit * (1.0 + 1e-9),
+            "{label}: `twin sim` measures {measured:e}, the README states {stated:e}"
+        );
+    }
+}

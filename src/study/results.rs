@@ -326,12 +326,18 @@ uncorrelated.";
 impl Budget {
     /// The source with the largest contribution on `axis` (index into [`AXES`]).
     pub fn dominant(&self, axis: usize) -> Source {
-        Source::ALL
+        self.ranked(axis).first().map_or(Source::Noise, |r| r.0)
+    }
+
+    /// The sources on `axis` with their contributions, largest first.
+    pub fn ranked(&self, axis: usize) -> Vec<(Source, f64)> {
+        let mut ranked: Vec<(Source, f64)> = Source::ALL
             .into_iter()
             .zip(&self.contributions)
-            .max_by(|a, b| a.1[axis].total_cmp(&b.1[axis]))
-            .map(|(s, _)| s)
-            .unwrap_or(Source::Noise)
+            .map(|(s, c)| (s, c[axis]))
+            .collect();
+        ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
+        ranked
     }
 
     /// One plain sentence on `axis`: the error against the thesis, the dominant source
@@ -345,12 +351,7 @@ impl Budget {
                 format!("{v:.4} rad/s ({:.2} °/s)", v.to_degrees())
             }
         };
-        let mut ranked: Vec<(Source, f64)> = Source::ALL
-            .into_iter()
-            .zip(&self.contributions)
-            .map(|(s, c)| (s, c[axis]))
-            .collect();
-        ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let ranked = self.ranked(axis);
         let (first, second) = (ranked[0], ranked[1]);
         format!(
             "{}: the record differs from {formula} by {} RMS; {} dominates with {} ({}), followed by {} with {}.",
