@@ -242,3 +242,79 @@ fn the_summary_statistics_match_their_closed_forms() {
     assert_eq!(a.rank_correlation, [-1.0]);
     assert_eq!(a.driver.as_deref(), Some("p"));
 }
+
+/// `scenarios/sweeps/mixed6_tolerances.toml`, the README's sweep, run whole (1000 runs,
+/// about 45 s on 2 cores): its summary is what the README states, each number to its
+/// printed digit. Per axis: the 5 %, median and 95 % of the RMS error against the
+/// thesis where the README gives them, the driver and its rank correlation.
+#[test]
+fn the_shipped_tolerance_sweep_is_what_the_readme_states() {
+    let file = common::repo_path("scenarios/sweeps/mixed6_tolerances.toml");
+    let sweep = Sweep::load(&file).unwrap();
+    assert_eq!(sweep.runs(), 1000);
+    let dir = out("shipped");
+    ok(&twin(&["sweep", &file, "--out", p(&dir)]));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["runs"], 1000);
+    assert_eq!(summary["failed"], 0);
+    assert_eq!(summary["parameters"].as_array().unwrap().len(), 9);
+    let axis = |c: usize, key: &str| summary["axes"][c][key].as_f64().unwrap();
+    let driver = |c: usize| summary["axes"][c]["driver"].as_str().unwrap().to_string();
+    let correlation_of_driver = |c: usize| {
+        let names = summary["parameters"].as_array().unwrap();
+        let k = names
+            .iter()
+            .position(|n| n.as_str() == Some(&driver(c)))
+            .unwrap();
+        summary["axes"][c]["rank_correlation"][k].as_f64().unwrap()
+    };
+    let at_digit =
+        |v: f64, stated: f64, half_unit: f64| (v - stated).abs() <= half_unit * (1.0 + 1e-9);
+    // ax: 0.415–0.430 (median 0.423), the card's interval +0.65; ay: 0.389–0.403, the
+    // sensor's yaw on the plate +0.62.
+    for (c, [p5, p50, p95], name, rho) in [
+        (
+            0,
+            [Some(0.415), Some(0.423), Some(0.430)],
+            "controller.actual_interval_ms",
+            0.65,
+        ),
+        (
+            1,
+            [Some(0.389), None, Some(0.403)],
+            "sensor.rotation_deg[2]",
+            0.62,
+        ),
+    ] {
+        for (key, stated) in [("p5", p5), ("p50", p50), ("p95", p95)] {
+            if let Some(stated) = stated {
+                assert!(
+                    at_digit(axis(c, key), stated, 0.0005),
+                    "axis {c} {key}: {}",
+                    axis(c, key)
+                );
+            }
+        }
+        assert_eq!(driver(c), name);
+        assert!(
+            at_digit(correlation_of_driver(c), rho, 0.005),
+            "axis {c}: {}",
+            correlation_of_driver(c)
+        );
+    }
+    // az and the rates: the card's interval, +0.91 to +0.98.
+    let rhos: Vec<f64> = (2..6).map(correlation_of_driver).collect();
+    assert!(
+        (2..6).all(|c| driver(c) == "controller.actual_interval_ms"),
+        "{summary}"
+    );
+    let (least, most) = rhos
+        .iter()
+        .fold((1.0f64, -1.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+    assert!(
+        at_digit(least, 0.91, 0.005) && at_digit(most, 0.98, 0.005),
+        "{rhos:?}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
