@@ -217,3 +217,57 @@ fn a_retimed_table_is_still_checked_against_the_limits() {
     assert!(!out_dir.exists(), "nothing written");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The README's table of what each interpolation costs the corrected test (every other
+/// fix on): its `contour_interpolation` against the corrected expectation, ax ay az and
+/// the gyros, and the total error, each to the digit printed.
+#[test]
+fn each_interpolation_costs_what_the_readme_states() {
+    use twin::pipeline::card::Interpolation;
+    let model = common::sp100d();
+    let path = common::repo_path("scenarios/mixed6_corrected.toml");
+    let base = Scenario::load(std::path::Path::new(&path)).expect("the scenario loads");
+    // The row's label, and the gyros' contour_interpolation as the README gives it.
+    let rows: [(&str, Interpolation, std::ops::RangeInclusive<f64>); 3] = [
+        ("`\"c2_cubic\"`", Interpolation::C2Cubic, 0.0..=0.00001),
+        (
+            "`\"cubic\"` (Catmull–Rom)",
+            Interpolation::Cubic,
+            0.00015..=0.00025,
+        ),
+        ("`\"linear\"`", Interpolation::Linear, 0.00075..=0.00115),
+    ];
+    for (label, interpolation, gyros) in rows {
+        let mut scenario = base.clone();
+        scenario.controller.interpolation = interpolation;
+        let s = study::run(&model, &scenario, 10.0, study::Options::default()).expect("runs");
+        let budget = s
+            .budget_vs_expected
+            .expect("a budget against the expectation");
+        let interp = &budget.contributions[Source::ContourInterpolation as usize];
+        let stated = common::readme_row(label);
+        // The cells: three accelerometer numbers, the gyros' (not parsed when a range
+        // or a bound), then the three totals.
+        let accel: Vec<f64> = (0..3).map(|c| interp[c]).collect();
+        let totals: Vec<f64> = (0..3).map(|c| budget.total[c]).collect();
+        for (k, (m, (v, half))) in accel
+            .iter()
+            .chain(&totals)
+            .zip(stated[..3].iter().chain(&stated[stated.len() - 3..]))
+            .enumerate()
+        {
+            assert!(
+                (m - v).abs() <= half * (1.0 + 1e-9),
+                "{label} number {}: {m} against the README's {v}",
+                k + 1
+            );
+        }
+        for (c, axis) in AXES.iter().enumerate().skip(3) {
+            assert!(
+                gyros.contains(&interp[c]),
+                "{label} {axis}: {:e}",
+                interp[c]
+            );
+        }
+    }
+}
