@@ -281,8 +281,10 @@ fn an_encoder_log_is_compared_with_the_twins() {
 /// or a loose mount would ring): 0.14 m/s² RMS over its 100 ms, five times the noise.
 const BURST_M_S2: f64 = 0.5;
 const BURST_START_S: f64 = 1.2;
-/// χ²/dof against the noise at rest that a record the twin explains stays within.
-const CHI2_AT_REST: f64 = 1.1;
+/// χ²/dof against the noise at rest that a record the twin explains stays within (the
+/// noise measured apart from the fit, before the move: a model error shows above, a
+/// rest quieter than the move below; measured 0.985 on the foreign record).
+const CHI2_AT_REST: std::ops::RangeInclusive<f64> = 0.9..=1.1;
 /// What the burst adds to χ²/dof at rest, at least: its energy whitened (the AR(1)
 /// filter passes a 30 Hz ringing at a fifth of its power) over six channels, 0.05.
 const CHI2_OF_THE_BURST: f64 = 0.03;
@@ -358,7 +360,7 @@ fn a_transient_the_twin_lacks_is_named_not_fitted() {
         "{sentence}"
     );
     let (plain, chi2) = explanation(&foreign, "plain");
-    assert!(chi2 <= CHI2_AT_REST, "χ²/dof at rest {chi2}");
+    assert!(CHI2_AT_REST.contains(&chi2), "χ²/dof at rest {chi2}");
     assert!(
         chi2_burst >= chi2 + CHI2_OF_THE_BURST,
         "χ²/dof at rest {chi2_burst} with the burst, {chi2} without"

@@ -46,6 +46,9 @@ const WITHIN_SIGMAS: f64 = 3.0;
 const OF_THE_BOUND: f64 = 1.5;
 /// The residual after the fit is the sensor's noise within this factor.
 const NOISE_FLOOR: f64 = 1.1;
+/// How far a residual's lag-one correlation may lie from the sensor's pole: 3 × its
+/// spread over N samples, (1 − ρ²)/√N ≈ 0.024 at N = 945.
+const RHO_SPREAD: f64 = 0.07;
 
 /// The σ a record can be held to on a bias: the fit's, and the bias walk's stationary
 /// spread, whose start the rig's record carries as part of its bias (the preset's
@@ -149,6 +152,14 @@ fn a_mixed_six_axis_record_determines_what_it_can_and_says_what_it_cannot() {
         "{:?}",
         ident.degenerate
     );
+    // And the third the README names: tilt about x and y bias.
+    assert!(
+        flagged("sensor_rotation_x_deg", "accel_bias_y_mg"),
+        "{:?}",
+        ident.degenerate
+    );
+    // "Not identifiable: six directions".
+    assert_eq!(ident.unidentified.len(), 6, "{:?}", ident.unidentified);
     // The sensor's position along the axis the plate turns about, close to
     // (1, 1, 1)/√3, is not identifiable: a held direction mostly (more than half) of
     // position, whose position part is within 25° of that axis.
@@ -171,11 +182,24 @@ fn a_mixed_six_axis_record_determines_what_it_can_and_says_what_it_cannot() {
             noise.sigma
         );
     }
-    assert!(
-        (0.9..1.1).contains(&ident.chi2_per_dof),
-        "{}",
-        ident.chi2_per_dof
-    );
+    // Its correlation of neighbouring samples is the sensor's 50 Hz pole at 500 Hz,
+    // 0.52–0.53 as the README states, to the spread a residual of 945 samples allows. (χ²/dof
+    // against the residual's own noise is 1 by construction and asserts nothing; χ²
+    // against noise measured apart from the fit, at rest, is held on the independent
+    // record in tests/hardware_record.rs.)
+    for (c, (measured, predicted)) in ident.noise.iter().zip(&stated).enumerate() {
+        assert!(
+            (0.515..0.535).contains(&predicted.rho),
+            "{c}: ρ {}",
+            predicted.rho
+        );
+        assert!(
+            (measured.rho - predicted.rho).abs() <= RHO_SPREAD,
+            "{c}: ρ {} measured, {} predicted",
+            measured.rho,
+            predicted.rho
+        );
+    }
 }
 
 /// The same record as LabVIEW and NI's TDMS hold it fits to the same parameters, to a
@@ -208,7 +232,9 @@ fn the_designed_test_determines_every_parameter_within_its_tolerance() {
     for (i, e) in ident.estimates.iter().enumerate() {
         let off = (e.fitted - truth[i]).abs();
         assert!(e.identifiable, "{}", e.key);
-        if PARAMETERS[i].required {
+        // Every parameter within its tolerance, the ones a designed test need not
+        // determine (the servo gain, 1 %; the DAQ's start, 0.05 ms) too.
+        {
             assert!(
                 off <= e.tolerance,
                 "{}: {} off, tolerance {}",
@@ -226,12 +252,6 @@ fn the_designed_test_determines_every_parameter_within_its_tolerance() {
             e.sigma
         );
     }
-    // The servo gain, which the issue sets no tolerance on, to 3 %.
-    let servo = &ident.estimates[identify::SERVO_GAIN];
-    assert!(
-        (servo.fitted - truth[identify::SERVO_GAIN]).abs() <= 0.03,
-        "{servo:?}"
-    );
 }
 
 #[test]

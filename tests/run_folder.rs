@@ -4,9 +4,10 @@
 //! folder holding the user's own files is not replaced, and `report.json` names every
 //! file of its run.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
+use std::os::unix::process::ExitStatusExt;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 fn twin(args: &[&str]) -> Command {
@@ -106,51 +107,247 @@ fn a_failed_run_leaves_the_previous_results_intact() {
     );
 }
 
-/// Ctrl-C during a run: twin exits with 130, removes its staging folder and partial
-/// files, and the previous results stay as they were.
-#[test]
-fn an_interrupted_run_leaves_the_previous_results_intact() {
-    let root = scratch("interrupted");
-    let dir = root.join("mixed6");
-    ok(&scenario(&dir, &[]));
-    let before = std::fs::read(dir.join("report.json")).unwrap();
-    // The convergence run makes the study last long enough to be interrupted in it.
-    let child = twin(&[
+/// Every file of `dir` with its bytes.
+fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    entries(dir)
+        .into_iter()
+        .map(|name| {
+            let bytes = std::fs::read(dir.join(&name)).unwrap();
+            (name, bytes)
+        })
+        .collect()
+}
+
+/// `scenarios/mixed6.toml` ten times longer (18.9 s; its preset's path made absolute), in
+/// a folder of its own: seconds of physics, so that a signal sent once the run has begun
+/// lands inside it however the test threads are scheduled.
+fn long_mixed6(name: &str) -> PathBuf {
+    let dir = scratch(&format!("{name}-scenario"));
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = std::fs::read_to_string(format!("{root}/scenarios/mixed6.toml"))
+        .unwrap()
+        .replace("\"../assets/", &format!("\"{root}/assets/"))
+        .replacen("duration_s = 1.89", "duration_s = 18.9", 1);
+    let path = dir.join("mixed6.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Starts the long run into `dir` and returns once its staging folder exists (its signal
+/// handler is installed before it, its swap comes seconds after), with that folder.
+fn start_long_run(dir: &Path, name: &str) -> (Child, PathBuf) {
+    let scenario = long_mixed6(name);
+    let mut child = twin(&[
         "scenario",
-        "scenarios/mixed6.toml",
-        "--convergence",
-        "--rrd",
-        dir.join("r.rrd").to_str().unwrap(),
+        scenario.to_str().unwrap(),
         "--out",
         dir.to_str().unwrap(),
     ])
-    .stdout(std::process::Stdio::null())
-    .stderr(std::process::Stdio::piped())
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped())
     .spawn()
     .unwrap();
-    let staging = root.join(format!(".mixed6.run-{}", child.id()));
+    let folder = dir.file_name().unwrap().to_str().unwrap();
+    let staging = dir.with_file_name(format!(".{folder}.run-{}", child.id()));
     let started = Instant::now();
     while !staging.exists() {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("twin ended ({status}) before its staging folder appeared");
+        }
         assert!(
             started.elapsed() < Duration::from_secs(60),
             "no staging folder"
         );
         std::thread::sleep(Duration::from_millis(2));
     }
-    // SAFETY: sending a signal to our own child process.
-    unsafe {
-        libc::kill(child.id() as i32, libc::SIGINT);
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the run ended before the signal"
+    );
+    (child, staging)
+}
+
+/// Ctrl-C or SIGTERM (a scheduler's stop) during a run: twin exits with 130, removes its
+/// staging folder and partial files, and the previous results stay byte for byte.
+#[test]
+fn an_interrupted_or_terminated_run_leaves_the_previous_results_intact() {
+    for (signal, name) in [(libc::SIGINT, "interrupted"), (libc::SIGTERM, "terminated")] {
+        let root = scratch(name);
+        let dir = root.join("mixed6");
+        ok(&scenario(&dir, &[]));
+        let before = snapshot(&dir);
+        let (child, staging) = start_long_run(&dir, name);
+        // SAFETY: sending a signal to our own child process.
+        unsafe {
+            libc::kill(child.id() as i32, signal);
+        }
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(130), "{name}: {out:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("interrupted: nothing written; previous results are unchanged"),
+            "{name}: {err}"
+        );
+        assert!(!staging.exists(), "{name}");
+        assert_eq!(snapshot(&dir), before, "{name}");
+        assert_eq!(
+            entries(&root),
+            [".mixed6.lock", "mixed6"].map(String::from).into(),
+            "{name}"
+        );
     }
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(130), "{out:?}");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("interrupted"), "{err}");
-    assert_eq!(std::fs::read(dir.join("report.json")).unwrap(), before);
+}
+
+/// SIGKILL during a run: twin cannot clean up, but the previous results stay byte for
+/// byte, only the staging folder is left, and the next run into the folder removes it.
+#[test]
+fn a_killed_run_leaves_the_previous_results_intact() {
+    let root = scratch("killed");
+    let dir = root.join("mixed6");
+    ok(&scenario(&dir, &[]));
+    let before = snapshot(&dir);
+    let (mut child, staging) = start_long_run(&dir, "killed");
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.signal(), Some(libc::SIGKILL), "{status}");
+    assert_eq!(snapshot(&dir), before);
+    assert!(
+        staging.is_dir(),
+        "a killed run's staging folder is left for the next run"
+    );
+    ok(&scenario(&dir, &[]));
+    assert!(!staging.exists());
     assert_eq!(entries(&dir), listed(&dir));
     assert_eq!(
         entries(&root),
         [".mixed6.lock", "mixed6"].map(String::from).into()
     );
+}
+
+/// Only `.NAME.run-<pid>` is a stale staging folder of NAME: the staging folder of a run
+/// into `mixed6.run-1` (`.mixed6.run-1.run-<pid>`) and a folder the user named
+/// `.mixed6.run-notes` are not a run into `mixed6`'s to remove; stale ones are.
+#[test]
+fn a_run_removes_only_its_own_folders_stale_staging() {
+    let root = scratch("stale");
+    let dir = root.join("mixed6");
+    for other in [
+        ".mixed6.run-1.run-12345",
+        ".mixed6.run-notes",
+        ".mixed6.run-1",
+        ".mixed6.run-4294967295",
+    ] {
+        std::fs::create_dir(root.join(other)).unwrap();
+        std::fs::write(root.join(other).join("keep.txt"), "mine").unwrap();
+    }
+    ok(&scenario(&dir, &[]));
+    assert_eq!(
+        entries(&root),
+        [
+            ".mixed6.lock",
+            ".mixed6.run-1.run-12345",
+            ".mixed6.run-notes",
+            "mixed6"
+        ]
+        .map(String::from)
+        .into()
+    );
+    for other in [".mixed6.run-1.run-12345", ".mixed6.run-notes"] {
+        assert_eq!(
+            std::fs::read(root.join(other).join("keep.txt")).unwrap(),
+            b"mine"
+        );
+    }
+}
+
+/// A previous run that a swap by two renames (where the file system cannot exchange two
+/// folders) had moved aside when it was killed comes back as the folder.
+#[test]
+fn a_previous_run_a_killed_swap_left_aside_is_put_back() {
+    let root = scratch("old");
+    let dir = root.join("mixed6");
+    ok(&scenario(&dir, &[]));
+    let before = snapshot(&dir);
+    let aside = root.join(".mixed6.old-12345");
+    std::fs::rename(&dir, &aside).unwrap();
+    // The next run puts it back before it starts: killed in its turn, it leaves the
+    // previous run as the folder.
+    let (mut child, _) = start_long_run(&dir, "old");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!aside.exists());
+    assert_eq!(snapshot(&dir), before);
+}
+
+/// Two exports of different tables into one file at once: each writes its own partial
+/// file and renames it, so the file is always one of the two tables whole, and no
+/// partial file is left.
+#[test]
+fn two_runs_writing_one_file_leave_one_of_them_whole() {
+    let root = scratch("one-file");
+    let export = |scenario: &str, out: &Path| {
+        let mut c = twin(&["export", scenario, "--out", out.to_str().unwrap()]);
+        c.stdout(Stdio::null()).stderr(Stdio::null());
+        c
+    };
+    let (plain, corrected) = (root.join("plain.csv"), root.join("corrected.csv"));
+    ok(&export("scenarios/mixed6.toml", &plain).output().unwrap());
+    ok(&export("scenarios/mixed6_corrected.toml", &corrected)
+        .output()
+        .unwrap());
+    let plain = std::fs::read(&plain).unwrap();
+    let corrected = std::fs::read(&corrected).unwrap();
+    assert_ne!(plain, corrected);
+    let same = root.join("same.csv");
+    for round in 0..10 {
+        let mut a = export("scenarios/mixed6.toml", &same).spawn().unwrap();
+        let mut b = export("scenarios/mixed6_corrected.toml", &same)
+            .spawn()
+            .unwrap();
+        let (a, b) = (a.wait().unwrap(), b.wait().unwrap());
+        assert!(a.success() && b.success(), "round {round}: {a} {b}");
+        let got = std::fs::read(&same).unwrap();
+        assert!(
+            got == plain || got == corrected,
+            "round {round}: same.csv ({} bytes) is neither table whole",
+            got.len()
+        );
+        assert_eq!(
+            entries(&root),
+            ["corrected.csv", "plain.csv", "same.csv"]
+                .map(String::from)
+                .into(),
+            "round {round}: a partial file was left"
+        );
+    }
+}
+
+/// A real second twin run into a folder a running twin holds is refused at once; the
+/// first run then ends with its own results in the folder, whole.
+#[test]
+fn a_second_run_into_a_folder_being_written_is_refused() {
+    let root = scratch("concurrent");
+    let dir = root.join("mixed6");
+    let (child, _) = start_long_run(&dir, "concurrent");
+    let out = scenario(&dir, &[]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        format!(
+            "error: {}: another twin run is writing this folder (it holds {}); wait for it to finish or choose another --out",
+            dir.display(),
+            root.join(".mixed6.lock").display()
+        )
+    );
+    let first = child.wait_with_output().unwrap();
+    assert!(first.status.success(), "{first:?}");
+    // The long run's own record, 18.9 s: more rows than the plain mixed test's.
+    let rows = std::fs::read_to_string(dir.join("imu.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(rows > 10 * 1890, "{rows} rows");
+    assert_eq!(entries(&dir), listed(&dir));
 }
 
 /// A second run into a folder another run holds is refused at once, naming the folder.

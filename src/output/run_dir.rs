@@ -340,24 +340,43 @@ fn check_replaceable(dir: &Path) -> Result<(), RunDirError> {
     })
 }
 
-/// Removes staging folders that killed runs left beside `dir` (the caller holds the lock).
+/// Cleans up what killed runs left beside `dir` (the caller holds the lock): their
+/// staging folders, `.NAME.run-<pid>`, are removed; a previous run a killed swap had
+/// moved aside, `.NAME.old-<pid>` (where the file system cannot exchange two folders in
+/// one step), is put back as `dir` when `dir` is missing and removed otherwise. Only
+/// names that end in a process id are the run's: `.NAME.run-1.run-<pid>`, another
+/// folder's staging, or a user's `.NAME.run-notes` are left alone.
 fn remove_stale_staging(dir: &Path) {
-    let prefix = sibling(dir, "run-");
-    let (Some(parent), Some(prefix)) = (prefix.parent(), prefix.file_name()) else {
+    let name = |suffix: &str| {
+        sibling(dir, suffix)
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+    };
+    let (Some(run), Some(old)) = (name("run-"), name("old-")) else {
         return;
     };
-    let prefix = prefix.to_string_lossy();
-    let parent = if parent.as_os_str().is_empty() {
-        Path::new(".")
-    } else {
-        parent
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
     };
     let Ok(entries) = std::fs::read_dir(parent) else {
         return;
     };
+    let of_a_process = |entry: &str, prefix: &str| {
+        entry
+            .strip_prefix(prefix)
+            .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+    };
     for entry in entries.flatten() {
-        if entry.file_name().to_string_lossy().starts_with(&*prefix) {
+        let entry_name = entry.file_name().to_string_lossy().into_owned();
+        if of_a_process(&entry_name, &run) {
             let _ = std::fs::remove_dir_all(entry.path());
+        } else if of_a_process(&entry_name, &old) {
+            if dir.exists() {
+                let _ = std::fs::remove_dir_all(entry.path());
+            } else {
+                let _ = std::fs::rename(entry.path(), dir);
+            }
         }
     }
 }
