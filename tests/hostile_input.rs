@@ -220,3 +220,212 @@ fn twin_sim_gives_its_estimate_before_a_long_run() {
         "{first}"
     );
 }
+
+/// A TDMS lead-in: tag, table of contents, version, next-segment offset, raw-data offset
+/// (NI, "TDMS File Format Internal Structure").
+fn lead_in(toc: u32, next: u64, raw: u64) -> Vec<u8> {
+    let mut b = b"TDSm".to_vec();
+    b.extend(toc.to_le_bytes());
+    b.extend(4713u32.to_le_bytes());
+    b.extend(next.to_le_bytes());
+    b.extend(raw.to_le_bytes());
+    b
+}
+
+/// Runs `twin compare FILE` on `bytes` as a `.tdms` file, with a watchdog: the one
+/// line of its refusal, and that it wrote nothing.
+fn compare_tdms(name: &str, bytes: &[u8]) -> (String, String) {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let path =
+        std::env::temp_dir().join(format!("twin-hostile-{name}-{}.tdms", std::process::id()));
+    std::fs::write(&path, bytes).unwrap();
+    let out = out_dir(name);
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_twin"))
+        .args([
+            "compare",
+            path.to_str().unwrap(),
+            "--scenario",
+            "scenarios/mixed6.toml",
+            "--out",
+            &out,
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if started.elapsed() > Duration::from_secs(20) {
+            child.kill().ok();
+            child.wait().ok();
+            panic!(
+                "twin compare of a {}-byte TDMS file still running after 20 s",
+                bytes.len()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let err = one_line_error(&child.wait_with_output().unwrap());
+    assert!(
+        !std::path::Path::new(&out).exists(),
+        "{name}: something was written"
+    );
+    std::fs::remove_file(&path).ok();
+    (err, path.display().to_string())
+}
+
+/// A TDMS segment whose next-segment offset is 2⁶⁴ − 28 "ends" where it begins: the
+/// `tdms` crate read it again for ever, growing by 150 MB/s (36 bytes; found by probing
+/// the reader). Refused at once naming the file and the segment; so are a segment
+/// running past the file, one whose length the writer never set, and one whose raw
+/// data would start past its own end.
+#[test]
+fn a_tdms_segment_chain_that_does_not_reach_the_files_end_is_refused() {
+    let cases: [(&str, Vec<u8>, &str); 4] = [
+        (
+            "loop",
+            lead_in(0, u64::MAX - 27, 0),
+            "should end at byte 0 + 28 + 18446744073709551588, past 2⁶⁴",
+        ),
+        (
+            "past",
+            lead_in(0, 100, 0),
+            "should end at byte 128, the file ends at 36",
+        ),
+        (
+            "unset",
+            lead_in(0, u64::MAX, 0),
+            "should end at byte an unset length (the writer stopped inside it)",
+        ),
+        (
+            "raw",
+            lead_in(0, 8, 9),
+            "puts its raw data at offset 9, past its own end (8)",
+        ),
+    ];
+    for (name, mut bytes, expected) in cases {
+        bytes.resize(36, 0);
+        let (err, path) = compare_tdms(name, &bytes);
+        assert!(
+            err.starts_with(&format!("error: {path}: ")),
+            "{name}: {err}"
+        );
+        assert!(err.contains(expected), "{name}: {err}");
+    }
+}
+
+/// A TDMS segment as DAQmx logging writes it: one channel `/'AR10'/'Ax'` of four raw
+/// I16 samples behind a format-changing scaler (raw-data index 0x00001269), with its
+/// `wf_increment`; 172 bytes. `daqmx` false writes the same samples as a plain I16
+/// channel (raw-data index 20: type, dimension, count).
+fn i16_tdms(daqmx: bool) -> Vec<u8> {
+    fn string(s: &str) -> Vec<u8> {
+        let mut b = (s.len() as u32).to_le_bytes().to_vec();
+        b.extend(s.as_bytes());
+        b
+    }
+    let u32s = |v: &[u32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    let mut meta = u32s(&[3]); // objects
+    meta.extend(string("/"));
+    meta.extend(u32s(&[0xFFFF_FFFF, 0])); // no raw data, no properties
+    meta.extend(string("/'AR10'"));
+    meta.extend(u32s(&[0xFFFF_FFFF, 0]));
+    meta.extend(string("/'AR10'/'Ax'"));
+    if daqmx {
+        meta.extend(u32s(&[0x1269, 0xFFFF_FFFF, 1])); // DAQmx index, DAQmx raw type, dimension 1
+        meta.extend(4u64.to_le_bytes()); // values
+        meta.extend(u32s(&[1, 2, 0, 0, 0, 0])); // one scaler: I16, buffer 0, byte 0, bitmap 0, scale 0
+        meta.extend(u32s(&[1, 2])); // one raw buffer, 2 bytes wide
+    } else {
+        meta.extend(u32s(&[20, 2, 1])); // index length, I16, dimension 1
+        meta.extend(4u64.to_le_bytes()); // values
+    }
+    meta.extend(u32s(&[1])); // one property
+    meta.extend(string("wf_increment"));
+    meta.extend(u32s(&[10])); // double
+    meta.extend(0.002f64.to_le_bytes());
+    let raw: Vec<u8> = [0i16, 1, 2, 3]
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    // Metadata, new objects, raw data (and DAQmx raw data).
+    let toc: u32 = (1 << 1) | (1 << 2) | (1 << 3) | if daqmx { 1 << 7 } else { 0 };
+    let mut file = lead_in(toc, (meta.len() + raw.len()) as u64, meta.len() as u64);
+    file.extend(meta);
+    file.extend(raw);
+    file
+}
+
+/// DAQmx raw data (what DAQmx logging writes, unscaled) is refused naming the file and
+/// the channel, with how to convert it; an integer channel names its type as NI does.
+#[test]
+fn daqmx_raw_data_and_integer_channels_are_refused_with_how_to_convert_them() {
+    const CONVERT: &str = "save it as scaled double-precision waveforms (LabVIEW's TDMS File Viewer or `TDMS Convert Format`, or npTDMS in Python), or export it to .lvm or .csv";
+    let (err, path) = compare_tdms("daqmx", &i16_tdms(true));
+    assert_eq!(
+        err.trim_end(),
+        format!(
+            "error: {path}: channel `Ax` holds DAQmx raw data, which the reader cannot scale; {CONVERT}"
+        )
+    );
+    let (err, path) = compare_tdms("i16", &i16_tdms(false));
+    assert_eq!(
+        err.trim_end(),
+        format!(
+            "error: {path}: channel `Ax` holds I16 values; expected double or single floats; {CONVERT}"
+        )
+    );
+}
+
+/// A run estimated at more than a day is refused with its estimate: a sweep's runs add
+/// up (its memory is per thread, so the memory bound does not catch it first; 10¹² runs
+/// are more than a day on any number of cores), before any folder is touched; and the
+/// bound itself, a day allowed and a day and a half refused.
+#[test]
+fn a_run_longer_than_a_day_is_refused_with_its_estimate() {
+    let text =
+        std::fs::read_to_string(common::repo_path("scenarios/sweeps/mixed6_tolerances.toml"))
+            .unwrap()
+            .replacen("runs = 1000\n", "runs = 1000000000000\n", 1)
+            .replacen(
+                "scenario = \"../mixed6.toml\"",
+                &format!(
+                    "scenario = \"{}\"",
+                    common::repo_path("scenarios/mixed6.toml")
+                ),
+                1,
+            );
+    let path = std::env::temp_dir().join(format!("twin-hostile-day-{}.toml", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let out = out_dir("day");
+    let err = one_line_error(&twin(&["sweep", path.to_str().unwrap(), "--out", &out]));
+    std::fs::remove_file(&path).ok();
+    assert!(
+        err.contains(": 1000000000000 runs of mixed6: the run would take about ")
+            && err.contains(" days (2.390e15 physics steps in 1 motion(s), about ")
+            && err.trim_end().ends_with("; expected at most 24.0 h"),
+        "{err}"
+    );
+    assert!(!std::path::Path::new(&out).exists());
+    use twin::study::cost::{Cost, MAX_WALL_S};
+    let cost = Cost {
+        physics_steps: 1_000_000,
+        motions: 1,
+        wall_s: 1.5 * MAX_WALL_S,
+        memory_bytes: 1e6,
+    };
+    assert_eq!(
+        cost.check("long.toml: profile.duration_s = 1").unwrap_err(),
+        "long.toml: profile.duration_s = 1: the run would take about 36.0 h (1.000e6 physics steps in 1 motion(s), about 36.0 h and 1 MB); expected at most 24.0 h"
+    );
+    assert!(
+        Cost {
+            wall_s: MAX_WALL_S,
+            ..cost
+        }
+        .check("x")
+        .is_ok()
+    );
+}

@@ -121,7 +121,9 @@ fn values_of(
             return Err(RecordError::new(
                 file,
                 format!(
-                    "channel `{name}` holds {other:?} values; expected double or single floats; {CONVERT}"
+                    "channel `{name}` holds {} values; expected double or single floats; {CONVERT}",
+                    // The type's name, without the crate's size in bytes: `I16(2)` is I16.
+                    format!("{other:?}").split('(').next().unwrap_or_default()
                 ),
             ));
         }
@@ -138,29 +140,105 @@ fn values_of(
     Ok(values)
 }
 
-/// Opens `path`, refusing a file whose last segment runs past its end.
+/// The TDMS lead-in's table-of-contents flag for a big-endian segment.
+const TOC_BIG_ENDIAN: u32 = 1 << 6;
+/// A lead-in's length (bytes): tag, table of contents, version, next-segment offset,
+/// raw-data offset.
+const LEAD_IN: u64 = 28;
+
+/// Walks the segments' lead-ins of a TDMS file `length` bytes long before the `tdms`
+/// crate reads it, refusing a chain of segments it would not survive: a segment whose
+/// end (start + 28 + its next-segment offset) overflows, runs past the file's end or is
+/// unset (all ones: the writer stopped inside it), or whose raw data starts past its
+/// end. The crate adds the offset unchecked, so 2⁶⁴ − 28 brought it back to the same
+/// segment for ever.
+fn check_segments(
+    reader: &mut (impl std::io::Read + std::io::Seek),
+    length: u64,
+    file: &str,
+) -> Result<(), RecordError> {
+    let truncated = |start: u64, end: &dyn std::fmt::Display| {
+        RecordError::new(
+            file,
+            format!(
+                "truncated: a segment from byte {start} should end at byte {end}, the file ends at {length}"
+            ),
+        )
+    };
+    let mut start = 0u64;
+    let mut lead_in = [0u8; LEAD_IN as usize];
+    while start < length {
+        if length - start < LEAD_IN {
+            return Err(truncated(start, &(start + LEAD_IN)));
+        }
+        reader
+            .read_exact(&mut lead_in)
+            .map_err(|e| RecordError::new(file, format!("cannot read: {e}")))?;
+        if &lead_in[..4] != b"TDSm" {
+            return Err(RecordError::new(
+                file,
+                format!(
+                    "not a TDMS file the reader can decode: no segment tag `TDSm` at byte {start}; another format"
+                ),
+            ));
+        }
+        let toc = u32::from_le_bytes(lead_in[4..8].try_into().expect("4 bytes"));
+        let word = |at: usize| {
+            let bytes: [u8; 8] = lead_in[at..at + 8].try_into().expect("8 bytes");
+            if toc & TOC_BIG_ENDIAN != 0 {
+                u64::from_be_bytes(bytes)
+            } else {
+                u64::from_le_bytes(bytes)
+            }
+        };
+        let (next, raw) = (word(12), word(20));
+        if next == u64::MAX {
+            return Err(truncated(
+                start,
+                &"an unset length (the writer stopped inside it)",
+            ));
+        }
+        let end = match (start + LEAD_IN).checked_add(next) {
+            Some(end) if end <= length => end,
+            Some(end) => return Err(truncated(start, &end)),
+            None => {
+                return Err(truncated(
+                    start,
+                    &format!("{start} + 28 + {next}, past 2⁶⁴"),
+                ));
+            }
+        };
+        if raw > next {
+            return Err(RecordError::new(
+                file,
+                format!(
+                    "the segment from byte {start} puts its raw data at offset {raw}, past its own end ({next})"
+                ),
+            ));
+        }
+        reader
+            .seek(std::io::SeekFrom::Start(end))
+            .map_err(|e| RecordError::new(file, format!("cannot read: {e}")))?;
+        start = end;
+    }
+    Ok(())
+}
+
+/// Opens `path`, refusing a file whose segments do not chain to its end
+/// ([`check_segments`]).
 fn open<'a>(path: &'a Path, file: &str) -> Result<TDMSFile<'a>, RecordError> {
-    let length = std::fs::metadata(path)
-        .map_err(|e| RecordError::new(file, format!("cannot read: {e}")))?
-        .len();
-    let tdms = TDMSFile::from_path(path).map_err(|e| {
+    let cannot = |e: std::io::Error| RecordError::new(file, format!("cannot read: {e}"));
+    let handle = std::fs::File::open(path).map_err(cannot)?;
+    let length = handle.metadata().map_err(cannot)?.len();
+    check_segments(&mut std::io::BufReader::new(handle), length, file)?;
+    TDMSFile::from_path(path).map_err(|e| {
         RecordError::new(
             file,
             format!(
                 "not a TDMS file the reader can decode ({e}); a truncated segment or another format"
             ),
         )
-    })?;
-    if let Some(s) = tdms.segments.iter().find(|s| s.end_pos > length) {
-        return Err(RecordError::new(
-            file,
-            format!(
-                "truncated: a segment from byte {} should end at byte {}, the file ends at {length}",
-                s.start_pos, s.end_pos
-            ),
-        ));
-    }
-    Ok(tdms)
+    })
 }
 
 /// Reads the channels of `group` (default: the file's one group with channels).
