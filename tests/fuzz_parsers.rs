@@ -5,12 +5,24 @@
 //! what runs next without running physics (the cost estimate, the flight's window check
 //! and interpolation).
 //!
-//! CI runs [`CI_CASES`] cases per property; the long local run that found nothing more
-//! is `PROPTEST_CASES=20000 cargo test --release --test fuzz_parsers` (README).
+//! The bytes go through the readers as the CLI calls them, from a file: the flight
+//! loader's UTF-8 or Windows-1252 decoding and its byte-order mark, the record reader's
+//! CSV and LVM decoding, and the TDMS reader on byte edits of a real file (a hang there
+//! aborts the binary, keeping its input).
+//!
+//! CI runs [`CI_CASES`] cases per property from the fixed seed [`SEED`], so a failure in
+//! CI is the same failure on a developer's machine; every failure's seed is kept in
+//! `tests/fuzz_parsers.proptest-regressions` (commit it) and replayed first on every later
+//! run. A long local run explores with a seed of its own:
+//! `PROPTEST_RNG_SEED=7 PROPTEST_CASES=20000 cargo test --release --test fuzz_parsers`.
 
 mod common;
 
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
 use proptest::prelude::*;
+use proptest::test_runner::{FileFailurePersistence, RngAlgorithm, RngSeed};
 use twin::flight::{Flight, RocketAxis};
 use twin::model::RigModel;
 use twin::scenario::Scenario;
@@ -18,15 +30,137 @@ use twin::scenario::Scenario;
 /// Cases per property in CI.
 const CI_CASES: u32 = 48;
 
+/// The seed every run starts from unless `PROPTEST_RNG_SEED` gives another.
+const SEED: u64 = 2013;
+
 fn config() -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(CI_CASES);
+    let env = |key: &str| std::env::var(key).ok().and_then(|v| v.parse::<u64>().ok());
     ProptestConfig {
-        cases,
-        failure_persistence: None,
+        cases: env("PROPTEST_CASES").map_or(CI_CASES, |c| c as u32),
+        rng_algorithm: RngAlgorithm::ChaCha,
+        rng_seed: RngSeed::Fixed(env("PROPTEST_RNG_SEED").unwrap_or(SEED)),
+        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource(
+            "proptest-regressions",
+        ))),
         ..ProptestConfig::default()
+    }
+}
+
+/// `bytes` as the file `name` in a folder of this test thread's own.
+fn file_with(name: &str, bytes: &[u8]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "twin-fuzz-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+/// Bytes as a Windows tool writes them: any byte, the high half of Windows-1252 often
+/// (`°`, `²`, `µ` are single bytes there), sometimes a UTF-8 byte-order mark in front.
+fn windows_bytes() -> impl Strategy<Value = Vec<u8>> {
+    (
+        any::<bool>(),
+        proptest::collection::vec(prop_oneof![3 => any::<u8>(), 1 => 0x80u8..=0xFF], 0..600),
+    )
+        .prop_map(|(bom, mut bytes)| {
+            if bom {
+                bytes.splice(0..0, [0xEF, 0xBB, 0xBF]);
+            }
+            bytes
+        })
+}
+
+fn axis_of(k: usize) -> RocketAxis {
+    ["x", "y", "z", "-x", "-y", "-z"][k].parse().unwrap()
+}
+
+/// A byte edit of a binary file: one byte, a truncation, or a length or offset field
+/// overwritten with an extreme value (a u32 anywhere in the first 2 kB, where a TDMS
+/// file's metadata is; a u64 at the lead-in's next-segment and raw-data offsets).
+#[derive(Clone, Debug)]
+enum ByteEdit {
+    Set(usize, u8),
+    Truncate(usize),
+    U32(usize, u64),
+    U64(usize, u64),
+}
+
+fn extreme() -> impl Strategy<Value = u64> {
+    prop_oneof![
+        Just(0u64),
+        Just(u64::MAX),
+        Just(u64::MAX - 27),
+        Just(1u64 << 32),
+        Just(59_234u64),
+        any::<u64>(),
+    ]
+}
+
+fn byte_edit() -> impl Strategy<Value = ByteEdit> {
+    prop_oneof![
+        (0usize..2048, any::<u8>()).prop_map(|(at, b)| ByteEdit::Set(at, b)),
+        (any::<usize>(), any::<u8>()).prop_map(|(at, b)| ByteEdit::Set(at, b)),
+        any::<usize>().prop_map(ByteEdit::Truncate),
+        (0usize..2048, extreme()).prop_map(|(at, v)| ByteEdit::U32(at, v)),
+        (prop_oneof![Just(12usize), Just(20usize)], extreme())
+            .prop_map(|(at, v)| ByteEdit::U64(at, v)),
+    ]
+}
+
+fn apply_bytes(mut b: Vec<u8>, edits: &[ByteEdit]) -> Vec<u8> {
+    fn put(b: &mut [u8], at: usize, v: &[u8]) {
+        if let Some(s) = b.get_mut(at..at + v.len()) {
+            s.copy_from_slice(v);
+        }
+    }
+    for e in edits {
+        match *e {
+            ByteEdit::Set(at, v) if !b.is_empty() => {
+                let n = b.len();
+                b[at % n] = v;
+            }
+            ByteEdit::Set(..) => {}
+            ByteEdit::Truncate(at) => b.truncate(at % (b.len() + 1)),
+            ByteEdit::U32(at, v) => put(&mut b, at, &(v as u32).to_le_bytes()),
+            ByteEdit::U64(at, v) => put(&mut b, at, &v.to_le_bytes()),
+        }
+    }
+    b
+}
+
+/// How long a read of a 60 kB record may take before it counts as hung (s).
+const HANG_S: u64 = 10;
+
+/// `twin::record::read(path)` on a thread of its own. A read still running after
+/// [`HANG_S`] keeps its input as `target/fuzz-hang.tdms` and aborts the test binary (a
+/// hung thread cannot be stopped, and shrinking would start one more per attempt). A
+/// panic in the read is the property's failure, as if it had been called here.
+fn read_or_abort(path: &Path) -> Option<twin::record::Table> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let p = path.to_path_buf();
+    let reader = std::thread::spawn(move || {
+        let _ = tx.send(twin::record::read(&p, None, None).ok().map(|(_, t)| t));
+    });
+    match rx.recv_timeout(Duration::from_secs(HANG_S)) {
+        Ok(table) => table,
+        Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => match reader.join() {
+            Err(panic) => std::panic::resume_unwind(panic),
+            Ok(()) => unreachable!("the reader sent nothing and did not panic"),
+        },
+        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+            let keep = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/fuzz-hang.tdms");
+            let _ = std::fs::copy(path, &keep);
+            eprintln!(
+                "the record reader hung for {HANG_S} s on {}; kept as {}",
+                path.display(),
+                keep.display()
+            );
+            std::process::abort();
+        }
     }
 }
 
@@ -142,11 +276,32 @@ proptest! {
         let _ = RigModel::from_urdf_str(&text, "sp100d.urdf");
     }
 
+    /// The flight loader's own decoding: UTF-8, else Windows-1252, a BOM or not.
     #[test]
-    fn the_flight_reader_never_panics_on_arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..600), axis in 0usize..6) {
-        let axis: RocketAxis = ["x", "y", "z", "-x", "-y", "-z"][axis].parse().unwrap();
-        if let Ok(f) = Flight::parse(&String::from_utf8_lossy(&bytes), "fuzz.csv", axis) {
+    fn the_flight_loader_never_panics_on_windows_bytes(bytes in windows_bytes(), axis in 0usize..6) {
+        let path = file_with("fuzz.csv", &bytes);
+        if let Ok(f) = Flight::load(&path, axis_of(axis)) {
             exercise_flight(&f);
+        }
+    }
+
+    /// A mutated OpenRocket export saved as Windows-1252 (as OpenRocket up to 15.03 did
+    /// on Windows) reads as its text does.
+    #[test]
+    fn a_windows_1252_flight_reads_as_its_text(edits in proptest::collection::vec(edit(), 1..6)) {
+        let file = "tests/fixtures/flights/openrocket_semicolon_percent.csv";
+        let text: String = read(file).lines().take(60).collect::<Vec<_>>().join("\n");
+        let text = apply(&text, &edits);
+        let (bytes, _, unmappable) = encoding_rs::WINDOWS_1252.encode(&text);
+        let path = file_with("fuzz_1252.csv", &bytes);
+        let loaded = Flight::load(&path, axis_of(0));
+        if let Ok(f) = &loaded {
+            exercise_flight(f);
+        }
+        // Text that is plain ASCII is UTF-8 too, and reads the same either way.
+        if !unmappable && !text.is_ascii() {
+            let parsed = Flight::parse(&text, &path.display().to_string(), axis_of(0));
+            prop_assert_eq!(format!("{:?}", loaded.map(|f| f.time_s)), format!("{:?}", parsed.map(|f| f.time_s)));
         }
     }
 
@@ -165,11 +320,25 @@ proptest! {
         }
     }
 
+    /// The record reader on bytes, as `twin compare` reads them (UTF-8 or not, a BOM).
     #[test]
-    fn the_record_readers_never_panic_on_arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
-        let text = String::from_utf8_lossy(&bytes);
-        let _ = twin::record::parse_csv(&text, "fuzz.csv", Some(500.0));
-        let _ = twin::record::lvm::parse(&text, "fuzz.lvm");
+    fn the_record_reader_never_panics_on_windows_bytes(bytes in windows_bytes()) {
+        for name in ["fuzz.csv", "fuzz.lvm"] {
+            let path = file_with(name, &bytes);
+            let _ = twin::record::read(&path, Some(500.0), None);
+            let _ = twin::record::read(&path, None, None);
+        }
+    }
+
+    /// The TDMS reader on byte edits of a real file: a table or an error, in time, never
+    /// a panic or a hang.
+    #[test]
+    fn the_tdms_reader_never_panics_or_hangs_on_an_edited_file(edits in proptest::collection::vec(byte_edit(), 1..4)) {
+        let bytes = std::fs::read(common::repo_path("tests/fixtures/records/mixed6_500hz.tdms")).unwrap();
+        let path = file_with("fuzz.tdms", &apply_bytes(bytes, &edits));
+        if let Some(t) = read_or_abort(&path) {
+            prop_assert!(t.interval_s > 0.0 && t.channels.iter().all(|c| c.1.len() == t.len()));
+        }
     }
 
     #[test]
