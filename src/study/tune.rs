@@ -63,6 +63,8 @@ struct Problem<'a> {
     base: ServoGains,
     pd: bool,
     runs: std::sync::atomic::AtomicUsize,
+    /// The actuated joints' names, in the card's order.
+    joints: [String; 6],
 }
 
 impl Problem<'_> {
@@ -115,9 +117,8 @@ impl Problem<'_> {
                 (0..6).find(|&c| s.report.effort_saturated[c] || s.report.velocity_saturated[c])
             {
                 return Err(format!(
-                    "actuator {} at its limit at t = {:.3} s",
-                    c + 1,
-                    s.time_s
+                    "{} at its limit at t = {:.3} s",
+                    self.joints[c], s.time_s
                 ));
             }
             let q = home + Vector6::from(s.setpoint);
@@ -166,6 +167,7 @@ pub fn tune(
         base,
         pd,
         runs: std::sync::atomic::AtomicUsize::new(0),
+        joints: plan.setpoints.joints.clone(),
     };
     let before_rms_m = problem
         .tracking_rms_m(base)
