@@ -70,8 +70,20 @@ fn fk_inverts_ik() {
 fn calibrate_prints_the_fit_and_every_residual() {
     let out = twin(&["calibrate", "assets/thesis/ik_cases.toml", "--json"]);
     let v = stdout_json(&out);
-    assert!((v["base_radius_m"].as_f64().unwrap() - 0.35).abs() < 1e-8);
-    assert_eq!(v["residuals"].as_array().unwrap().len(), 12);
+    // What the fit determines, as the README states it (R is the URDF's, kept): R − r =
+    // 101.988 mm and h = 460.420 mm, to the µm; 8 of the 12 printed values matched, 4
+    // rejected.
+    let mm = |key: &str| v[key].as_f64().unwrap() * 1e3;
+    assert!((mm("radial_offset_m") - 101.988).abs() <= 0.0005, "{v}");
+    assert!((mm("home_height_m") - 460.420).abs() <= 0.0005, "{v}");
+    let residuals = v["residuals"].as_array().unwrap();
+    assert_eq!(residuals.len(), 12);
+    let rejected = residuals.iter().filter(|r| r["rejected"] == true).count();
+    assert_eq!(rejected, 4, "{v}");
+    // Every one kept within its printed rounding (half a unit of its last digit).
+    for r in residuals.iter().filter(|r| r["rejected"] == false) {
+        assert!(r["residual_half_units"].as_f64().unwrap() <= 1.0, "{r}");
+    }
 }
 
 #[test]

@@ -253,7 +253,24 @@ fn an_encoder_log_is_compared_with_the_twins() {
     };
     assert!(j.correlation > 0.999, "{j:?}");
     assert!(j.rms_vs_twin < 0.05 * travel, "{j:?} against {travel}");
-    assert!(j.rms_vs_setpoint > 0.0, "{j:?}");
+    // Against the card's set-point the log shows the rig's servo lag: the rig's own
+    // encoder less its own set-point in the trace, to the difference the assumed card's
+    // 10.12 ms clock (the rig's is 10.09 ms) makes.
+    let lag = {
+        let d: Vec<f64> = trace
+            .iter()
+            .map(|s| s.report.position[0] - s.setpoint[0])
+            .collect();
+        (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt()
+    };
+    println!(
+        "rms vs set-point {:e}, the rig's own lag {lag:e}",
+        j.rms_vs_setpoint
+    );
+    assert!(
+        (0.5..=2.0).contains(&(j.rms_vs_setpoint / lag)),
+        "{j:?} against the rig's lag {lag}"
+    );
     // A joint the rig does not have, and a channel the file lacks, are refused.
     for (text, says) in [
         (

@@ -5,7 +5,6 @@
 
 mod common;
 
-use nalgebra::Vector6;
 use twin::pipeline::interference::CollisionModel;
 use twin::pipeline::profile;
 use twin::pipeline::setpoints;
@@ -60,5 +59,33 @@ fn a_clash_is_reported_and_keeps_the_profile_from_export() {
         c.to_string().contains("inside the 500.000 mm clearance"),
         "{c}"
     );
-    let _ = Vector6::<f64>::zeros();
+    // `twin export` of the same profile on a model with that clearance is refused,
+    // naming the clash; nothing is written.
+    let urdf = std::fs::read_to_string(common::repo_path("models/sp100d.urdf"))
+        .unwrap()
+        .replace(
+            r#"<twin:interference clearance_m="0.005"/>"#,
+            r#"<twin:interference clearance_m="0.5"/>"#,
+        );
+    let dir = std::env::temp_dir().join(format!("twin-clash-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let model_path = dir.join("sp100d_wide.urdf");
+    std::fs::write(&model_path, urdf).unwrap();
+    let table = dir.join("table.csv");
+    let err = common::one_line_error(&common::twin(&[
+        "--model",
+        model_path.to_str().unwrap(),
+        "export",
+        "scenarios/fig6_1a_px.toml",
+        "--out",
+        table.to_str().unwrap(),
+    ]));
+    assert!(
+        err.contains("refused to")
+            && err.contains("interference(s), the first: ")
+            && err.contains("inside the 500.000 mm clearance"),
+        "{err}"
+    );
+    assert!(!table.exists(), "nothing written");
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -81,15 +81,20 @@ fn a_slow_card_stretches_the_period() {
     // behind the command, 4.32°.
     let t = table(|t| (10.0 * t).sin(), 0.01, 1001);
     let card = Card::new(&t, &controller(0.01012, Interpolation::Cubic));
-    let played_period = 2.0 * std::f64::consts::PI / 10.0 * 1.012;
-    // The played signal crosses zero upward at the end of its first period...
-    let (a, b) = (
-        card.setpoint(played_period - 1e-4)[0],
-        card.setpoint(played_period + 1e-4)[0],
-    );
-    assert!(a < 0.0 && b > 0.0, "{a} {b}");
-    // ...where the command is 2π(1.012 − 1) rad into its second period.
-    let lag_deg = (10.0 * played_period - 2.0 * std::f64::consts::PI).to_degrees();
+    // The card's own upward zero crossing at the end of its first period, by bisection
+    // between a quarter before and after the command's (2π/10 s)...
+    let (mut below, mut above) = (0.5, 0.75);
+    assert!(card.setpoint(below)[0] < 0.0 && card.setpoint(above)[0] > 0.0);
+    while above - below > 1e-9 {
+        let mid = 0.5 * (below + above);
+        if card.setpoint(mid)[0] < 0.0 {
+            below = mid;
+        } else {
+            above = mid;
+        }
+    }
+    // ...is where the command is 2π(1.012 − 1) rad into its second period.
+    let lag_deg = (10.0 * below - 2.0 * std::f64::consts::PI).to_degrees();
     assert!((lag_deg - 4.32).abs() < 0.005, "{lag_deg}");
 }
 
