@@ -65,10 +65,13 @@ pub(super) fn expected(
         let (p, v, _) = command_at(trajectory, tt);
         p.rotation() * body_rates(p.roll_rad, p.pitch_rad, &v.fixed_rows::<3>(3).into_owned())
     };
+    // α by a difference of ω about t, one-sided at the command's ends (ω is held past
+    // its last sample, and a difference across the end would halve α there).
     const DIFF_S: f64 = 1e-4;
     let omega = omega_at(t);
-    let alpha = (omega_at(t + DIFF_S) - omega_at((t - DIFF_S).max(0.0)))
-        / (t + DIFF_S - (t - DIFF_S).max(0.0));
+    let end = trajectory.samples.last().map_or(t, |s| s.time_s);
+    let (lo, hi) = ((t - DIFF_S).max(0.0), (t + DIFF_S).min(end.max(t)));
+    let alpha = (omega_at(hi) - omega_at(lo)) / (hi - lo);
     let p = r * spec.plate_from_sensor.translation.vector;
     let a_point = accel + alpha.cross(&p) + omega.cross(&omega.cross(&p));
     let world_from_sensor: Rotation3<f64> = r * mount;
