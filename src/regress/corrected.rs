@@ -45,7 +45,7 @@ pub fn corrected_mixed(
     let as_run = study(&base)?;
     let thesis: [f64; 6] = std::array::from_fn(|c| as_run.axes[c].rms_error_vs_thesis);
     let relative = |c: usize| thesis[c] / as_run.axes[c].rms_thesis;
-    let large = (0..2).all(|c| relative(c) >= super::LARGE_ERROR_FRACTION);
+    let large = (0..2).all(|c| relative(c) >= super::chapter6::LARGE_ERROR_FRACTION);
     let mut rows = vec![Row {
         figure: "Fig. 6.2, corrected".into(),
         quantity: "mixed6 RMS error vs eq. 6.2 as run (m/s² | rad/s)".into(),
@@ -55,7 +55,7 @@ pub fn corrected_mixed(
             "ax {:.0} %, ay {:.0} % of eq. 6.2's RMS (large: ≥ {:.0} %)",
             100.0 * relative(0),
             100.0 * relative(1),
-            100.0 * super::LARGE_ERROR_FRACTION
+            100.0 * super::chapter6::LARGE_ERROR_FRACTION
         ),
         verdict: if large { Verdict::Pass } else { Verdict::Fail },
         reason: if large {
@@ -63,7 +63,7 @@ pub fn corrected_mixed(
         } else {
             format!(
                 "expected ax and ay at least {:.0} % of eq. 6.2's RMS",
-                100.0 * super::LARGE_ERROR_FRACTION
+                100.0 * super::chapter6::LARGE_ERROR_FRACTION
             )
         },
     }];

@@ -15,6 +15,8 @@ settle and after) and stopped after it. Columns as LabVIEW's CSV export of the s
 channels: `Time (s),AR10 Ax (V),...`.
 
     python3 tests/reference/mujoco/make_foreign.py     # ~40 s on one core
+    python3 tests/reference/mujoco/make_foreign.py --seed 26   # the same rig, other noise:
+                                                               # foreign_mixed6_1khz_seed26.csv
 """
 
 import json
@@ -31,7 +33,7 @@ import make_reference as ref  # noqa: E402
 HERE = ref.HERE
 G = 9.80665
 DAQ_HZ = 1000.0
-SEED = 25
+SEED = int(sys.argv[sys.argv.index("--seed") + 1]) if "--seed" in sys.argv else 25
 QUIET = "--quiet" in sys.argv  # no noise, no codes: what the fit would see without them
 
 # The secret rig, in the fit's parameters' display units (src/identify/parameters.rs).
@@ -135,7 +137,8 @@ def main():
             continue
         volts = ZERO_V + per_unit * (sensed + noise)
         out[:, 3 * k: 3 * k + 3] = np.clip(np.round(volts / LSB_V), -32768, 32767) * LSB_V
-    name = "foreign_mixed6_1khz_quiet.csv" if QUIET else "foreign_mixed6_1khz.csv"
+    stem = "foreign_mixed6_1khz" if SEED == 25 else f"foreign_mixed6_1khz_seed{SEED}"
+    name = f"{stem}_quiet.csv" if QUIET else f"{stem}.csv"
     if case:
         name = f"foreign_{case}.csv"
     with open(out_dir / name, "w") as fh:
@@ -148,11 +151,13 @@ def main():
         "sample_rate_hz": DAQ_HZ,
         "seed": SEED,
         "samples": n,
-        "parameters": TRUTH,
+        "parameters": t,
     }
     if QUIET:
         return
-    (out_dir / (f"foreign_{case}_truth.json" if case else "foreign_mixed6_truth.json")).write_text(json.dumps(truth, indent=2) + "\n")
+    truth_name = f"foreign_{case}_truth.json" if case else (
+        "foreign_mixed6_truth.json" if SEED == 25 else f"{stem}_truth.json")
+    (out_dir / truth_name).write_text(json.dumps(truth, indent=2) + "\n")
     print(f"{name}: {n} samples at {DAQ_HZ:g} Hz, the card starting at {start} s")
 
 
