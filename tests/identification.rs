@@ -440,6 +440,78 @@ fn a_bad_overlay_is_refused_naming_it() {
 /// corners were integrated +4.3, −6.9, −4.0; on the record without noise the fit lands
 /// on the truth at a quarter step). The fit must say so: every identifiable parameter is
 /// the truth within [`WITHIN_SIGMAS`] or named in `model_error`.
+/// The fit of a record of the independent MuJoCo rig (`tests/reference/mujoco/`,
+/// `make_foreign.py`): the identification and the truth of its rig.
+fn foreign_fit(record: &str, truth: &str) -> (Identification, serde_json::Value) {
+    let model = common::sp100d();
+    let s = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
+    let dir = Path::new(&common::repo_path("tests/reference/mujoco")).to_path_buf();
+    let channels = record::load(&dir.join(record), &CaptureToml::default()).unwrap();
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join(truth)).unwrap()).unwrap();
+    let c = compare::compare(&model, &s, &channels, 10.0).unwrap();
+    let data = compare::record_data(&channels, &s).unwrap();
+    let problem = Problem::new(&model, &s, s.profile.duration_s * 1.02 + 0.1).unwrap();
+    (identify::identify(&problem, &data, c.offset_s).unwrap(), t)
+}
+
+/// How far the mean variance ratio over ~17 parameters of 3 seeds each (34 degrees of
+/// freedom, a spread of √(2/34) ≈ 0.24) may lie from 1 when the σ are honest: 3 × that.
+const HONEST_VARIANCE: f64 = 0.73;
+
+#[test]
+#[ignore = "fails today, an open defect of #25 (item 3): on the independent rig the seeds' spread is 1.5× the σ (variance ratio 2.28; the DAQ's start 2.9×, the servo gain 2.1×); run with `cargo test --release --test identification -- --ignored`"]
+fn on_records_the_twin_did_not_write_the_sigmas_are_honest() {
+    // σ honesty on the independent rig with three noise seeds (issue #26). The same rig
+    // and the same held directions in each record, so what the held directions and the
+    // twin's own error move the fit by is common to them and cancels in the spread:
+    // each parameter's spread over the seeds, against its σ given the held directions,
+    // is what the noise alone moves it by. Over the parameters, the spread's variance in
+    // units of σ² has 2 degrees of freedom each; its mean must be 1 within
+    // HONEST_VARIANCE. The full spread over more seeds:
+    // `bash tests/fixtures/records/seed_spread.sh`.
+    let fits: Vec<Identification> = ["", "_seed26", "_seed27"]
+        .iter()
+        .map(|seed| {
+            let truth = if seed.is_empty() {
+                "foreign_mixed6_truth.json".to_string()
+            } else {
+                format!("foreign_mixed6_1khz{seed}_truth.json")
+            };
+            foreign_fit(&format!("foreign_mixed6_1khz{seed}.csv"), &truth).0
+        })
+        .collect();
+    let mut report = String::new();
+    let mut ratios = Vec::new();
+    for (i, e) in fits[0].estimates.iter().enumerate() {
+        if !fits.iter().all(|f| f.estimates[i].identifiable) {
+            continue;
+        }
+        let values: Vec<f64> = fits.iter().map(|f| f.estimates[i].fitted).collect();
+        let mean = values.iter().sum::<f64>() / 3.0;
+        let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 2.0;
+        let sigma = fits
+            .iter()
+            .map(|f| f.estimates[i].sigma_held.powi(2))
+            .sum::<f64>()
+            / 3.0;
+        ratios.push(variance / sigma);
+        report += &format!(
+            "{:<28} spread {:.3e} σ held {:.3e} ratio² {:.2}\n",
+            e.key,
+            variance.sqrt(),
+            sigma.sqrt(),
+            variance / sigma
+        );
+    }
+    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    eprintln!(
+        "{report}mean variance ratio {mean:.2} over {} parameters",
+        ratios.len()
+    );
+    assert!((mean - 1.0).abs() <= HONEST_VARIANCE, "{mean:.2}\n{report}");
+}
+
 #[test]
 fn on_a_record_the_twin_did_not_write_every_parameter_is_right_or_named() {
     let model = common::sp100d();

@@ -1,0 +1,145 @@
+//! The committed fixtures are what their scripts and `twin` write today, or say how they
+//! differ: the set-point tables the MuJoCo references play are `twin export` of their
+//! scenarios byte for byte; the hardware-record fixtures' move (written by
+//! `tests/fixtures/records/make_records.py` with the twin of commit c3ff815) is what the
+//! twin's DAQ writes today for the rig copies, code for code, but at the card's first
+//! corners, which issue #25 changed (a few samples at the start, a few LSB).
+
+mod common;
+
+use common::twin;
+
+/// `twin export SCENARIO` today, against a committed set-point table.
+#[test]
+fn the_set_point_tables_the_references_play_are_todays_export() {
+    for (scenario, table) in [
+        (
+            "tests/reference/mujoco/mixed6_1ms.toml",
+            "tests/reference/mujoco/mixed6_1ms_setpoints.csv",
+        ),
+        (
+            "scenarios/mixed6.toml",
+            "tests/reference/mujoco/cards_mixed6_setpoints.csv",
+        ),
+        (
+            "scenarios/identify_mixed6.toml",
+            "tests/reference/mujoco/cards_identify_setpoints.csv",
+        ),
+    ] {
+        let out = std::env::temp_dir().join(format!(
+            "twin-provenance-{}-{}.csv",
+            std::process::id(),
+            table.len()
+        ));
+        let o = twin(&["export", scenario, "--out", out.to_str().unwrap()]);
+        assert!(
+            o.status.success(),
+            "{scenario}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let today = std::fs::read(&out).unwrap();
+        std::fs::remove_file(&out).ok();
+        let committed = std::fs::read(common::repo_path(table)).unwrap();
+        assert!(
+            today == committed,
+            "{table} is not `twin export {scenario}` today: regenerate it and the reference that plays it"
+        );
+    }
+}
+
+/// How a fixture record's move may differ from what the twin writes today, in DAQ codes:
+/// in its first 20 ms, where issue #25 integrated the card's first corner exactly
+/// (measured: up to 9 codes, the first 10 samples); after it, by a code's rounding at a
+/// few samples in a thousand (measured: 4 of 6000 on the designed test's ay).
+const START_S: f64 = 0.020;
+const CODES_AT_THE_START: i64 = 10;
+const ROUNDED_AFTER: f64 = 2e-3;
+
+/// The six voltage columns of a CSV, per row.
+fn volts(path: &std::path::Path, first_column: usize) -> Vec<[f64; 6]> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            std::array::from_fn(|c| v[first_column + c])
+        })
+        .collect()
+}
+
+#[test]
+fn the_fixture_records_move_is_what_the_twin_writes_today() {
+    let lsb = 20.0 / 65536.0;
+    let (mut report, mut ok) = (String::new(), true);
+    for (rig, record, truth) in [
+        ("mixed6_rig.toml", "mixed6_500hz.csv", "truth.json"),
+        (
+            "translation_rig.toml",
+            "translation_500hz.csv",
+            "translation_truth.json",
+        ),
+        (
+            "identify_rig.toml",
+            "identify_500hz.csv",
+            "identify_truth.json",
+        ),
+    ] {
+        let dir = |f: &str| {
+            std::path::PathBuf::from(common::repo_path(&format!("tests/fixtures/records/{f}")))
+        };
+        let t: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir(truth)).unwrap()).unwrap();
+        let first = t["first_twin_sample_index"].as_u64().unwrap() as usize;
+        let out =
+            std::env::temp_dir().join(format!("twin-provenance-{rig}-{}", std::process::id()));
+        let o = twin(&[
+            "scenario",
+            dir(rig).to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{rig}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let today = volts(&out.join("imu.csv"), 7);
+        std::fs::remove_dir_all(&out).ok();
+        let committed = volts(&dir(record), 1);
+        assert_eq!(
+            t["twin_samples"].as_u64().unwrap() as usize,
+            today.len(),
+            "{record}"
+        );
+        for c in 0..6 {
+            let codes: Vec<i64> = today
+                .iter()
+                .zip(&committed[first..])
+                .map(|(a, b)| ((b[c] - a[c]) / lsb).round() as i64)
+                .collect();
+            let changed: Vec<(usize, i64)> = codes
+                .iter()
+                .copied()
+                .enumerate()
+                .filter(|(_, d)| *d != 0)
+                .collect();
+            report += &format!(
+                "{record} channel {c}: {} samples differ, {:?}\n",
+                changed.len(),
+                &changed[..changed.len().min(12)]
+            );
+            let start = (START_S * 500.0) as usize;
+            let after = changed.iter().filter(|(k, _)| *k >= start).count();
+            ok &= changed
+                .iter()
+                .all(|&(k, d)| d.abs() <= if k < start { CODES_AT_THE_START } else { 1 })
+                && after as f64 <= ROUNDED_AFTER * today.len() as f64;
+        }
+    }
+    eprintln!("{report}");
+    assert!(
+        ok,
+        "a fixture record is no longer what the twin writes: regenerate it with make_records.py\n{report}"
+    );
+}
