@@ -439,6 +439,33 @@ fn rehearse_plays_the_sample_flight_and_says_what_it_verifies() {
         "{verdict}"
     );
     assert!(report["bounds"].as_array().is_some_and(|b| !b.is_empty()));
+    // The README's numbers for this flight, each to the digit it states: the cue scaled
+    // by 0.467, bound by leg 3's stroke at 3.386 s; az and wz follow the cue at 0.95 and
+    // 0.97; the rig's range 1.40 m/s² and 7.8 °/s; the flight's 14.2 g (1.14 g on the
+    // rig) and 1017 °/s (9.9 °/s).
+    let at = |v: &serde_json::Value, stated: f64, half_unit: f64| {
+        let v = v.as_f64().unwrap();
+        assert!(
+            (v - stated).abs() <= half_unit * (1.0 + 1e-9),
+            "{v} against the README's {stated}"
+        );
+    };
+    at(&report["cue"]["scale"], 0.467, 0.0005);
+    let bound = report["cue"]["bound_by"]["limit"].as_str().unwrap();
+    assert!(
+        bound.contains("`leg3_prismatic`") && bound.contains("at t = 3.386 s"),
+        "{bound}"
+    );
+    at(&report["axes"]["az"]["correlation_vs_cue"], 0.95, 0.005);
+    at(&report["axes"]["wz"]["correlation_vs_cue"], 0.97, 0.005);
+    for (stated, text) in [
+        ("up to 1.40 m/s² and 7.8 °/s", "the rig's range"),
+        ("the flight's 14.2 g", "the flight's peak"),
+        ("the rig reaches 1.14 g", "the rig's peak"),
+        ("its 1017 °/s spin (the rig reaches 9.9 °/s)", "the spin"),
+    ] {
+        assert!(verdict.contains(stated), "{text}: {verdict}");
+    }
     for name in [
         "imu.csv",
         "expected.csv",

@@ -54,6 +54,8 @@ fn fig_2_5b_case1_px_100mm() {
     assert!(theta[1].abs() <= SYMMETRY, "θ2 unchanged: {}", theta[1]);
     // Published 10.66° and −10.66°: the consistent value is 10.65° (see the test below).
     assert_within("θ1", theta[0], 10.65, HALF_UNIT_2DP);
+    // ...and to the digit the README gives it, ±10.653°.
+    assert_within("θ1", theta[0], 10.653, HALF_UNIT_3DP);
     assert!(
         (theta[0] + theta[2]).abs() <= SYMMETRY,
         "θ3 = −θ1 by mirror symmetry"

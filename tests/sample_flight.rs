@@ -39,4 +39,9 @@ fn the_sample_flight_reads_as_an_openrocket_export() {
         .map(|v| v.x)
         .fold(0.0, f64::max);
     assert!(peak > 10.0 * twin::units::STANDARD_GRAVITY, "{peak}");
+    // As the README states it: a 14.2 g peak along the axis, burnout at 2.5 s.
+    let g = peak / twin::units::STANDARD_GRAVITY;
+    assert!((g - 14.2).abs() <= 0.05, "{g} g");
+    let burnout = f.events.iter().find(|(n, _)| n == "BURNOUT").unwrap().1;
+    assert!((burnout - 2.5).abs() <= 0.05, "burnout at {burnout} s");
 }
