@@ -45,6 +45,41 @@ fn mixed6_motion_matches_the_closed_form_integrals() {
 }
 
 #[test]
+fn the_single_axis_motions_match_the_closed_form_integrals() {
+    // Fig. 6.1(a–f): each one coordinate, P̈ = A cos ωt (mm/s²) or α̇ = B sin ωt (°/s),
+    // from rest: P = (A/ω²)(1 − cos ωt), α = (B/ω)(1 − cos ωt); the others stay home.
+    let home = common::sp100d().geometry.home;
+    let w = 10.0;
+    for (file, coordinate, amplitude) in [
+        ("fig6_1a_px", 0, 0.5 / (w * w)),
+        ("fig6_1b_py", 1, 2.5 / (w * w)),
+        ("fig6_1c_pz", 2, 1.0 / (w * w)),
+        ("fig6_1d_roll", 3, 30f64.to_radians() / w),
+        ("fig6_1e_pitch", 4, 20f64.to_radians() / w),
+        ("fig6_1f_yaw", 5, 25f64.to_radians() / w),
+    ] {
+        let s = Scenario::load(common::repo_path(&format!("scenarios/{file}.toml"))).unwrap();
+        let t = profile::integrate(&s.profile, &home).unwrap();
+        let mut worst = 0.0f64;
+        for sample in &t.samples {
+            let x = sample.pose.to_vector() - home.to_vector();
+            for c in 0..6 {
+                let want = if c == coordinate {
+                    amplitude * (1.0 - (w * sample.time_s).cos())
+                } else {
+                    0.0
+                };
+                worst = worst.max((x[c] - want).abs() / amplitude);
+            }
+        }
+        assert!(
+            worst <= RELATIVE,
+            "{file}: {worst:e} of the amplitude off the closed form"
+        );
+    }
+}
+
+#[test]
 fn initial_conditions_are_honoured() {
     let s = scenario(
         "[profile.initial]\nposition_mm = [1, 2, 3]\nattitude_deg = [1, 0, -1]\nvelocity_mm_s = [10, 0, 0]",
