@@ -154,15 +154,7 @@ fn with_rotation_the_expectation_is_the_lever_arm_and_gravity_through_the_tilt()
             };
             for c in 0..6 {
                 worst[c] = worst[c].max((row[1 + c] - y[c]).abs() / allowed);
-                signal[c] = signal[c].max(
-                    (y[c]
-                        - if c == 2 || (axis == 0 && c == 2) {
-                            g
-                        } else {
-                            0.0
-                        })
-                    .abs(),
-                );
+                signal[c] = signal[c].max((y[c] - if c == 2 { g } else { 0.0 }).abs());
             }
         }
         let largest = [

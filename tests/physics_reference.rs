@@ -301,12 +301,10 @@ fn the_study_reports_the_engines_own_error() {
             STATED_NUMERICAL_ACCEL_M_S2[c]
         );
     }
-    for c in 3..6 {
+    for (value, axis) in numerical.iter().zip(twin::study::AXES).skip(3) {
         assert!(
-            STATED_NUMERICAL_RATES_RAD_S.contains(&numerical[c]),
-            "{}: numerical share {:e} rad/s, the README states 0.00002–0.0001",
-            twin::study::AXES[c],
-            numerical[c]
+            STATED_NUMERICAL_RATES_RAD_S.contains(value),
+            "{axis}: numerical share {value:e} rad/s, the README states 0.00002–0.0001",
         );
     }
     for (c, (value, axis)) in numerical.iter().zip(&study.axes).enumerate() {
@@ -541,17 +539,13 @@ fn the_convergence_check_warns_where_the_engines_error_nears_the_sensors_noise()
     let noise = scenario.sensor.as_ref().unwrap().noise_rms();
     // The AR10's noise per sample, N √(π f_c/2), as the README states it: 0.026 m/s²
     // and 0.0097 rad/s.
-    for c in 0..6 {
+    for (c, n) in noise.iter().enumerate() {
         let (stated, half_unit) = if c < 3 {
             (0.026, 0.0005)
         } else {
             (0.0097, 0.00005)
         };
-        assert!(
-            (noise[c] - stated).abs() <= half_unit,
-            "{c}: {:e}",
-            noise[c]
-        );
+        assert!((n - stated).abs() <= half_unit, "{c}: {n:e}");
     }
     let flagged = study.numerical_above_noise(scenario.sensor.as_ref().unwrap());
     for c in 0..6 {
