@@ -460,7 +460,7 @@ fn foreign_fit(record: &str, truth: &str) -> (Identification, serde_json::Value)
 const HONEST_VARIANCE: f64 = 0.73;
 
 #[test]
-#[ignore = "fails today, an open defect of #25 (item 3): on the independent rig the seeds' spread is 1.5× the σ (variance ratio 2.28; the DAQ's start 2.9×, the servo gain 2.1×); run with `cargo test --release --test identification -- --ignored`"]
+#[ignore = "fails today, an open defect of #25 (item 3): on the independent rig the timing's spread over noise seeds is 1.5–2.2× its σ (3 seeds: variance ratio 2.28; 6 seeds, measured once: the DAQ's start 4.7, the interval 2.5, the servo gain 2.2); run with `cargo test --release --test identification -- --ignored`"]
 fn on_records_the_twin_did_not_write_the_sigmas_are_honest() {
     // σ honesty on the independent rig with three noise seeds (issue #26). The same rig
     // and the same held directions in each record, so what the held directions and the
