@@ -113,6 +113,23 @@ fn the_estimate_counts_every_physics_step_the_study_takes() {
     // variants take none).
     assert_eq!(steps, cost.physics_steps, "{cost}");
     assert_eq!(study.physics_steps as u64 * 3, cost.physics_steps);
+    // The README's estimates of the mixed test stretched to 189 s and 1890 s: 17 s and
+    // 663 MB, 3 min and 6.4 GB (their measured runs, 15 s and 643 MB, 178 s and 6.3 GB,
+    // were measured once with /usr/bin/time). The wall time is this machine's cores'.
+    let stretched = |seconds: f64| {
+        let mut s = scenario.clone();
+        s.profile.duration_s = seconds;
+        twin::study::cost::estimate(&s, seconds, options)
+    };
+    let (short, long) = (stretched(189.0), stretched(1890.0));
+    eprintln!("189 s: {short}; 1890 s: {long}");
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if cores == 2 {
+        assert!((short.wall_s - 17.0).abs() <= 0.5, "{short}");
+        assert!((long.wall_s / 60.0 - 3.0).abs() <= 0.5, "{long}");
+    }
+    assert!((short.memory_bytes / 1e6 - 663.0).abs() <= 0.5, "{short}");
+    assert!((long.memory_bytes / 1e9 - 6.4).abs() <= 0.05, "{long}");
 }
 
 /// A sensor metres off the plate (metres typed for millimetres) would put a lever arm
