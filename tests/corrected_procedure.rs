@@ -271,3 +271,20 @@ fn each_interpolation_costs_what_the_readme_states() {
         }
     }
 }
+
+/// The README's table of the corrected mixed test's budget against the corrected
+/// expectation, row by row to the digits printed: each rig-side source, the total and
+/// the sensor's own.
+#[test]
+fn the_corrected_budget_is_the_readmes_table() {
+    let s = study_of("mixed6_corrected");
+    let budget = s
+        .budget_vs_expected
+        .expect("a budget against the expectation");
+    for source in RIG_SOURCES {
+        let label = source.key();
+        common::assert_as_the_readme_states(label, &budget.contributions[source as usize]);
+    }
+    common::assert_as_the_readme_states("total error", &budget.total);
+    common::assert_as_the_readme_states("the sensor's own", &budget.sensor_own);
+}
