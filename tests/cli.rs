@@ -297,10 +297,27 @@ fn scenario_writes_the_record_the_expectations_and_the_report() {
         ["fidelity", "plate_tracking_rms_m"],
         ["timing", "wall_s"],
         ["timing", "physics_steps"],
-        ["timing", "physics_step_mean_us"],
+        ["timing", "physics_wall_s"],
+        ["timing", "runs_summed_s"],
+        ["timing", "step_mean_us"],
     ] {
         assert!(report[path[0]][path[1]].is_number(), "{path:?}");
     }
+    // Each timing is what its key says: the step alone is less than the full run's
+    // wall time per step, which is less than the runs' sum; the parallel runs' sum
+    // exceeds the full run's.
+    let timing = &report["timing"];
+    let number = |key: &str| timing[key].as_f64().unwrap();
+    let per_step_of_the_run = number("physics_wall_s") / number("physics_steps");
+    assert!(number("step_mean_us") > 0.0, "{timing}");
+    assert!(
+        number("step_mean_us") * 1e-6 < per_step_of_the_run,
+        "{timing}"
+    );
+    assert!(
+        number("runs_summed_s") > number("physics_wall_s"),
+        "{timing}"
+    );
     for source in [
         "gravity_projection",
         "lever_arm",

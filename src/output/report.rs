@@ -93,7 +93,9 @@ pub fn json(study: &Study, scenario: &Scenario) -> Value {
             "runs": study.runs,
             "physics_steps": study.physics_steps,
             "physics_wall_s": study.physics_wall_s,
-            "physics_step_mean_us": study.physics_wall_s * 1e6 / study.physics_steps.max(1) as f64,
+            "runs_summed_s": study.motions_summed_s,
+            "record_steps": study.record_steps,
+            "step_mean_us": study.physics_steps_wall_s * 1e6 / study.record_steps.max(1) as f64,
         },
     });
     if let Some(numerical) = &study.numerical_rms {

@@ -31,8 +31,11 @@ pub(super) struct Motion {
     pub(super) tracking_sq_m2: f64,
     /// Physics steps run, settling included.
     pub(super) physics_steps: usize,
-    /// Wall time of this motion (s).
+    /// Wall time of this motion (s): the rig's build and settle, the steps and what is
+    /// read at each.
     pub(super) wall_s: f64,
+    /// Wall time of the record's physics steps alone (`SimRig::follow`), summed (s).
+    pub(super) steps_wall_s: f64,
 }
 
 /// The physics twin's plate, its servos following `card` after settling on the first
@@ -60,8 +63,11 @@ pub(super) fn physics_motion(
     let mut plate = Vec::with_capacity(steps);
     let mut trace = Vec::with_capacity(steps);
     let (mut gap, mut track_sq) = (0.0f64, 0.0);
+    let mut steps_wall_s = 0.0;
     for k in 0..steps {
+        let step = std::time::Instant::now();
         let report = rig.follow(card).map_err(failed)?;
+        steps_wall_s += step.elapsed().as_secs_f64();
         let setpoint = card.setpoint(rig.time_s);
         gap = gap
             .max(report.closure_gap_m[0])
@@ -90,6 +96,7 @@ pub(super) fn physics_motion(
         tracking_sq_m2: track_sq,
         physics_steps: steps + (physics::SETTLE_S / dt).round() as usize,
         wall_s: wall.elapsed().as_secs_f64(),
+        steps_wall_s,
     })
 }
 
@@ -168,6 +175,7 @@ pub(super) fn perfect_servo_motion(
         tracking_sq_m2: 0.0,
         physics_steps: 0,
         wall_s: wall.elapsed().as_secs_f64(),
+        steps_wall_s: 0.0,
     })
 }
 

@@ -154,8 +154,17 @@ pub struct Study {
     pub plate_tracking_rms_m: f64,
     /// Physics steps of the full run, the settling before the record included.
     pub physics_steps: usize,
-    /// Wall time of the full run's physics (s).
+    /// Wall time of the full run's physics (s): the rig's build and settle, its steps
+    /// and what is read at each.
     pub physics_wall_s: f64,
+    /// Wall time of the full run's record steps alone (`SimRig::follow`), summed (s):
+    /// over [`Study::record_steps`], the physics step's own cost.
+    pub physics_steps_wall_s: f64,
+    /// The full run's record steps (the settle's apart).
+    pub record_steps: usize,
+    /// Wall time of every motion the study ran (the full run and the budget's variants,
+    /// run in parallel), summed (s).
+    pub motions_summed_s: f64,
     /// Runs the study made: the full run and the budget's variants.
     pub runs: usize,
     /// Wall time of the whole study, the budget's parallel runs included (s).

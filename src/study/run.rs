@@ -122,6 +122,7 @@ pub fn run(
     } else {
         None
     };
+    let motions_summed_s = motions.iter().map(|(_, m)| m.wall_s).sum();
     let full = motions
         .into_iter()
         .find(|(k, _)| *k == MotionKind::without(&[]))
@@ -138,6 +139,9 @@ pub fn run(
         plate_tracking_rms_m: (full.tracking_sq_m2 / steps.max(1) as f64).sqrt(),
         physics_steps: full.physics_steps,
         physics_wall_s: full.wall_s,
+        physics_steps_wall_s: full.steps_wall_s,
+        record_steps: full.trace.len(),
+        motions_summed_s,
         trace: full.trace,
         frames: full.frames,
         runs: variants.len(),
