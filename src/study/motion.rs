@@ -179,6 +179,18 @@ pub(super) fn perfect_servo_motion(
     })
 }
 
+/// The full run among the study's `motions` (none of its sources removed), and the
+/// wall time of them all, summed (s).
+pub(super) fn full_run(motions: Vec<(MotionKind, Motion)>) -> (Motion, f64) {
+    let summed = motions.iter().map(|(_, m)| m.wall_s).sum();
+    let full = motions
+        .into_iter()
+        .find(|(k, _)| *k == MotionKind::without(&[]))
+        .expect("the full run ran")
+        .1;
+    (full, summed)
+}
+
 /// Which plate motion a set of removed sources needs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub(super) struct MotionKind {

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use super::analysis::{axis_studies, compared_rows, rms};
 use super::budget::{Reference, budget_variants, error_budget, sensor_without};
 use super::daq::{DaqClock, channels, record};
-use super::motion::{MotionKind, physics_motion, plate_motions};
+use super::motion::{MotionKind, full_run, physics_motion, plate_motions};
 use super::results::Source;
 use super::results::{CONVERGENCE_REFINEMENT, Options, Study, StudyError, check_mounting};
 use crate::model::RigModel;
@@ -122,12 +122,7 @@ pub fn run(
     } else {
         None
     };
-    let motions_summed_s = motions.iter().map(|(_, m)| m.wall_s).sum();
-    let full = motions
-        .into_iter()
-        .find(|(k, _)| *k == MotionKind::without(&[]))
-        .expect("the full run ran")
-        .1;
+    let (full, motions_summed_s) = full_run(motions);
     Ok(Study {
         static_reading: std::array::from_fn(minus_g),
         rows,
