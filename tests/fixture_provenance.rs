@@ -1,9 +1,8 @@
-//! The committed fixtures are what their scripts and `twin` write today, or say how they
-//! differ: the set-point tables the MuJoCo references play are `twin export` of their
-//! scenarios byte for byte; the hardware-record fixtures' move (written by
-//! `tests/fixtures/records/make_records.py` with the twin of commit c3ff815) is what the
-//! twin's DAQ writes today for the rig copies, code for code, but at the card's first
-//! corners, which issue #25 changed (a few samples at the start, a few LSB).
+//! The committed fixtures are what their scripts and `twin` write today: the set-point
+//! tables the MuJoCo references play are `twin export` of their scenarios byte for byte;
+//! the hardware-record fixtures' move (`tests/fixtures/records/make_records.py`) is what
+//! the twin's DAQ writes today for the rig copies, code for code. A change to the twin's
+//! physics or sensor fails here until the fixtures are written again.
 
 mod common;
 
@@ -46,14 +45,6 @@ fn the_set_point_tables_the_references_play_are_todays_export() {
         );
     }
 }
-
-/// How a fixture record's move may differ from what the twin writes today, in DAQ codes:
-/// in its first 20 ms, where issue #25 integrated the card's first corner exactly
-/// (measured: up to 9 codes, the first 10 samples); after it, by a code's rounding at a
-/// few samples in a thousand (measured: 4 of 6000 on the designed test's ay).
-const START_S: f64 = 0.020;
-const CODES_AT_THE_START: i64 = 10;
-const ROUNDED_AFTER: f64 = 2e-3;
 
 /// The six voltage columns of a CSV, per row.
 fn volts(path: &std::path::Path, first_column: usize) -> Vec<[f64; 6]> {
@@ -129,17 +120,12 @@ fn the_fixture_records_move_is_what_the_twin_writes_today() {
                 changed.len(),
                 &changed[..changed.len().min(12)]
             );
-            let start = (START_S * 500.0) as usize;
-            let after = changed.iter().filter(|(k, _)| *k >= start).count();
-            ok &= changed
-                .iter()
-                .all(|&(k, d)| d.abs() <= if k < start { CODES_AT_THE_START } else { 1 })
-                && after as f64 <= ROUNDED_AFTER * today.len() as f64;
+            ok &= changed.is_empty();
         }
     }
     eprintln!("{report}");
     assert!(
         ok,
-        "a fixture record is no longer what the twin writes: regenerate it with make_records.py\n{report}"
+        "a fixture record is no longer what the twin writes: write it again with make_records.py\n{report}"
     );
 }

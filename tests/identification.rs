@@ -455,61 +455,86 @@ fn foreign_fit(record: &str, truth: &str) -> (Identification, serde_json::Value)
     (identify::identify(&problem, &data, c.offset_s).unwrap(), t)
 }
 
-/// How far the mean variance ratio over ~17 parameters of 3 seeds each (34 degrees of
-/// freedom, a spread of √(2/34) ≈ 0.24) may lie from 1 when the σ are honest: 3 × that.
-const HONEST_VARIANCE: f64 = 0.73;
+/// The noise seeds of the independent rig's record (`make_foreign.py --seed N`; 25 is
+/// `foreign_mixed6_1khz.csv`).
+const SEEDS: [u32; 6] = [25, 26, 27, 28, 29, 30];
+/// How far the mean variance ratio over the 20 identifiable parameters of six seeds (5
+/// degrees of freedom each; a spread of √(2/100) ≈ 0.14 if they were independent, more
+/// as they are correlated) may lie from 1 when the σ are honest (measured: 1.18).
+const HONEST_VARIANCE: f64 = 0.5;
+/// The RMS of z over the seeds and parameters when the σ are honest (the issue's 1.3;
+/// measured 0.66, the largest |z| 2.7).
+const HONEST_RMS_Z: f64 = 1.3;
 
 #[test]
-#[ignore = "fails today, an open defect of #25 (item 3): on the independent rig the timing's spread over noise seeds is 1.5–2.2× its σ (3 seeds: variance ratio 2.28; 6 seeds, measured once: the DAQ's start 4.7, the interval 2.5, the servo gain 2.2); run with `cargo test --release --test identification -- --ignored`"]
 fn on_records_the_twin_did_not_write_the_sigmas_are_honest() {
-    // σ honesty on the independent rig with three noise seeds (issue #26). The same rig
-    // and the same held directions in each record, so what the held directions and the
-    // twin's own error move the fit by is common to them and cancels in the spread:
-    // each parameter's spread over the seeds, against its σ given the held directions,
-    // is what the noise alone moves it by. Over the parameters, the spread's variance in
-    // units of σ² has 2 degrees of freedom each; its mean must be 1 within
-    // HONEST_VARIANCE. The full spread over more seeds:
-    // `bash tests/fixtures/records/seed_spread.sh`.
-    let fits: Vec<Identification> = ["", "_seed26", "_seed27"]
+    // σ honesty on the independent rig with six noise seeds (issues #25, #26). The same
+    // rig and the same held directions in each record, so what the held directions
+    // move the fit by is common to them and cancels in the spread: each parameter's
+    // spread over the seeds, against its σ given the held directions, is what the
+    // noise alone moves it by; the mean of the variance ratios must be 1 within
+    // HONEST_VARIANCE. And the fits are the truth as unit normals are: the RMS of z
+    // at most HONEST_RMS_Z, no |z| beyond WITHIN_SIGMAS.
+    let fits: Vec<(Identification, serde_json::Value)> = SEEDS
         .iter()
-        .map(|seed| {
-            let truth = if seed.is_empty() {
+        .map(|&seed| {
+            let stem = if seed == 25 {
+                "foreign_mixed6_1khz".to_string()
+            } else {
+                format!("foreign_mixed6_1khz_seed{seed}")
+            };
+            let truth = if seed == 25 {
                 "foreign_mixed6_truth.json".to_string()
             } else {
-                format!("foreign_mixed6_1khz{seed}_truth.json")
+                format!("{stem}_truth.json")
             };
-            foreign_fit(&format!("foreign_mixed6_1khz{seed}.csv"), &truth).0
+            foreign_fit(&format!("{stem}.csv"), &truth)
         })
         .collect();
+    let n = fits.len() as f64;
     let mut report = String::new();
-    let mut ratios = Vec::new();
-    for (i, e) in fits[0].estimates.iter().enumerate() {
-        if !fits.iter().all(|f| f.estimates[i].identifiable) {
+    let (mut ratios, mut z) = (Vec::new(), Vec::new());
+    for (i, e) in fits[0].0.estimates.iter().enumerate() {
+        if !fits.iter().all(|f| f.0.estimates[i].identifiable) {
             continue;
         }
-        let values: Vec<f64> = fits.iter().map(|f| f.estimates[i].fitted).collect();
-        let mean = values.iter().sum::<f64>() / 3.0;
-        let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 2.0;
+        let values: Vec<f64> = fits.iter().map(|f| f.0.estimates[i].fitted).collect();
+        let mean = values.iter().sum::<f64>() / n;
+        let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
         let sigma = fits
             .iter()
-            .map(|f| f.estimates[i].sigma_held.powi(2))
+            .map(|f| f.0.estimates[i].sigma_held.powi(2))
             .sum::<f64>()
-            / 3.0;
+            / n;
         ratios.push(variance / sigma);
+        let zi: Vec<f64> = fits
+            .iter()
+            .map(|(f, t)| {
+                (f.estimates[i].fitted - t["parameters"][e.key].as_f64().unwrap())
+                    / f.estimates[i].sigma
+            })
+            .collect();
         report += &format!(
-            "{:<28} spread {:.3e} σ held {:.3e} ratio² {:.2}\n",
+            "{:<28} spread {:.3e} σ held {:.3e} ratio² {:.2} z {:?}\n",
             e.key,
             variance.sqrt(),
             sigma.sqrt(),
-            variance / sigma
+            variance / sigma,
+            zi.iter()
+                .map(|v| (v * 10.0).round() / 10.0)
+                .collect::<Vec<_>>()
         );
+        z.extend(zi);
     }
     let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    let rms = (z.iter().map(|v| v * v).sum::<f64>() / z.len() as f64).sqrt();
     eprintln!(
-        "{report}mean variance ratio {mean:.2} over {} parameters",
+        "{report}mean variance ratio {mean:.2} over {} parameters; RMS z {rms:.2}",
         ratios.len()
     );
     assert!((mean - 1.0).abs() <= HONEST_VARIANCE, "{mean:.2}\n{report}");
+    assert!(rms <= HONEST_RMS_Z, "RMS z {rms:.2}\n{report}");
+    assert!(z.iter().all(|v| v.abs() <= WITHIN_SIGMAS), "{report}");
 }
 
 #[test]

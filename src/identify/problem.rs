@@ -203,28 +203,35 @@ impl<'a> Problem<'a> {
         let dt = self.scenario.simulation.dt_s;
         let gravity = Vector3::new(0.0, 0.0, self.scenario.simulation.gravity_m_s2);
         let mut state = ImuState::new(&spec, 0);
-        // As the record's sensor: at rest on the plate before the first step.
+        let reading = |s: imu::ImuSample| {
+            let (a, g) = (s.accel_m_s2, s.gyro_rad_s);
+            [a.x, a.y, a.z, g.x, g.y, g.z]
+        };
+        // As the record's sensor: at rest on the plate before the first step, reading
+        // the rest at the card's start (one more step at rest changes nothing).
+        let mut rest = [0.0; 6];
         if let Some(first) = motion.first() {
             let (f, w) = spec.sensed(&first.at_rest(), &gravity);
             state.settle(&spec, &f, &w, dt);
+            rest = reading(imu::sample(&spec, &mut state.clone(), &f, &w, dt));
         }
-        let steps: Vec<[f64; 6]> = motion
-            .iter()
-            .map(|plate| {
+        let steps: Vec<[f64; 6]> = std::iter::once(rest)
+            .chain(motion.iter().map(|plate| {
                 let (f, w) = spec.sensed(plate, &gravity);
                 let jump = spec.sensed_jump(plate);
-                let s = imu::sample_across(&spec, &mut state, &f, &w, jump, dt);
-                let (a, g) = (s.accel_m_s2, s.gyro_rad_s);
-                [a.x, a.y, a.z, g.x, g.y, g.z]
-            })
+                reading(imu::sample_across(&spec, &mut state, &f, &w, jump, dt))
+            }))
             .collect();
         let n = steps.len();
-        // Step k ends at (k + 1) dt; before the first the rig rests on it.
+        // Row 0 is the rest at the card's start, row k + 1 the end of step k: a sample
+        // in the first step lies between them (it was held at the first step's end,
+        // which put the moving reading on the record's last sample at rest and pulled
+        // the fitted start 0.46 ms early on an independent rig's record).
         std::array::from_fn(|c| {
             times_s
                 .iter()
                 .map(|&t| {
-                    let x = ((t - theta[TIME_OFFSET]) / dt - 1.0).clamp(0.0, (n - 1) as f64);
+                    let x = ((t - theta[TIME_OFFSET]) / dt).clamp(0.0, (n - 1) as f64);
                     let k = (x.floor() as usize).min(n.saturating_sub(2));
                     let u = x - k as f64;
                     let (a, b) = (steps[k][c], steps[(k + 1).min(n - 1)][c]);
