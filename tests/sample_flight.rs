@@ -44,4 +44,14 @@ fn the_sample_flight_reads_as_an_openrocket_export() {
     assert!((g - 14.2).abs() <= 0.05, "{g} g");
     let burnout = f.events.iter().find(|(n, _)| n == "BURNOUT").unwrap().1;
     assert!((burnout - 2.5).abs() <= 0.05, "burnout at {burnout} s");
+    // ...and its apogee of 2489 m, the file's own altitude column (twin reads no
+    // altitude).
+    let text =
+        std::fs::read_to_string(common::repo_path("assets/flights/sample_openrocket.csv")).unwrap();
+    let apogee = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .filter_map(|l| l.split(',').nth(1)?.parse::<f64>().ok())
+        .fold(0.0, f64::max);
+    assert!((apogee - 2489.0).abs() <= 0.5, "apogee {apogee} m");
 }
