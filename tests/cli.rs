@@ -303,17 +303,16 @@ fn scenario_writes_the_record_the_expectations_and_the_report() {
     ] {
         assert!(report[path[0]][path[1]].is_number(), "{path:?}");
     }
-    // Each timing is what its key says: the step alone is less than the full run's
-    // wall time per step, which is less than the runs' sum; the parallel runs' sum
-    // exceeds the full run's.
+    // Each timing is what its key says: the record steps, timed around each step, are
+    // a part of the full run's wall time (which also holds the build and the settle,
+    // whose steps are cheaper, so the per-step means are not ordered); the parallel
+    // runs' sum exceeds the full run's.
     let timing = &report["timing"];
     let number = |key: &str| timing[key].as_f64().unwrap();
-    let per_step_of_the_run = number("physics_wall_s") / number("physics_steps");
+    let record_steps_s = number("step_mean_us") * 1e-6 * number("record_steps");
     assert!(number("step_mean_us") > 0.0, "{timing}");
-    assert!(
-        number("step_mean_us") * 1e-6 < per_step_of_the_run,
-        "{timing}"
-    );
+    assert!(number("record_steps") < number("physics_steps"), "{timing}");
+    assert!(record_steps_s < number("physics_wall_s"), "{timing}");
     assert!(
         number("runs_summed_s") > number("physics_wall_s"),
         "{timing}"
