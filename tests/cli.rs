@@ -392,8 +392,12 @@ fn scenario_writes_a_recording_and_says_when_no_viewer_can_open_it() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let size = std::fs::metadata(&file).unwrap().len();
-    assert!(size > 100_000 && size < 20_000_000, "{size} bytes");
+    // README: "the file is 2.2 MB (target < 20 MB)", at the digit it states (the bytes
+    // differ by a few hundred between runs: rerun's ids are random).
+    let size_mb = std::fs::metadata(&file).unwrap().len() as f64 * 1e-6;
+    let readme = std::fs::read_to_string(common::repo_path("README.md")).unwrap();
+    assert!(readme.contains("the file is 2.2 MB (target < 20 MB"));
+    assert!((size_mb - 2.2).abs() <= 0.05, "{size_mb} MB");
     // No viewer on PATH: one clear line, a non-zero exit, and everything still written.
     let spawn_dir = scratch("spawn");
     let out = Command::new(env!("CARGO_BIN_EXE_twin"))

@@ -271,6 +271,30 @@ fn design_test_says_before_the_run_that_its_record_will_do() {
             assert!(3.0 * s <= p.tolerance_si * p.per_si, "{}: {s}", p.key);
         }
     }
+    // The README's 1σ figures, written from the bound at the digits the README prints.
+    let one_sigma = |first: usize, count: usize, decimals: usize, unit: &str| {
+        let s = &d.sigma[first..first + count];
+        let (lo, hi) = (
+            s.iter().copied().fold(f64::INFINITY, f64::min),
+            s.iter().copied().fold(0.0, f64::max),
+        );
+        let (lo, hi) = (format!("{lo:.decimals$}"), format!("{hi:.decimals$}"));
+        if lo == hi { format!("{lo}{unit}") } else { format!("{lo}–{hi}{unit}") }
+    };
+    let figures = format!(
+        "(1σ: position {}, rotation {}, interval {}, scale {}, bias {} and {};",
+        one_sigma(identify::POSITION, 3, 2, " mm"),
+        one_sigma(identify::ROTATION, 3, 3, "°"),
+        one_sigma(identify::INTERVAL, 1, 5, " ms"),
+        one_sigma(identify::ACCEL_SCALE, 6, 2, " %"),
+        one_sigma(identify::ACCEL_BIAS, 3, 2, " mg"),
+        one_sigma(identify::GYRO_BIAS, 3, 3, " °/s"),
+    );
+    let readme = std::fs::read_to_string(common::repo_path("README.md")).unwrap();
+    assert!(
+        readme.contains(&format!("every 3σ within tolerance {figures}")),
+        "README's `twin design-test` row should state {figures}"
+    );
     // Six distinct frequencies, and what it wrote is the committed scenario's test.
     let mut w = d.omega_rad_s.to_vec();
     w.sort_by(f64::total_cmp);
@@ -339,6 +363,11 @@ fn the_fitted_overlay_is_the_next_prediction() {
     ] {
         assert!(dir.join(file).exists(), "{file}");
     }
+    // README: "On the mixed fixture: 0.67 MB", at the digit it states.
+    let rrd_mb = std::fs::metadata(dir.join("compare.rrd")).unwrap().len() as f64 * 1e-6;
+    let readme = std::fs::read_to_string(common::repo_path("README.md")).unwrap();
+    assert!(readme.contains("On the mixed fixture: 0.67 MB,"));
+    assert!((rrd_mb - 0.67).abs() <= 0.005, "{rrd_mb} MB");
     let numbers: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
     let interval = numbers["identification"]["parameters"]["actual_interval_ms"]["fitted"]
