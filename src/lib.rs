@@ -26,6 +26,8 @@
 //!   identification test designed;
 //! - [`rehearse`]: a rocket flight rehearsed on the rig (`twin rehearse`);
 //! - [`sweep`]: the rig's uncertainties swept (`twin sweep`);
+//! - [`iterate`]: drive iteration (`twin iterate`): from a run's record, the table that
+//!   makes the next run play the profile;
 //! - [`regress`]: the thesis regressions, chapter by chapter (`twin regress`);
 //! - [`output`]: the files, figures and rerun recordings of a run.
 //!
@@ -35,6 +37,7 @@
 pub mod config;
 pub mod flight;
 pub mod identify;
+pub mod iterate;
 pub mod model;
 pub mod output;
 pub mod physics;

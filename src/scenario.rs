@@ -1,11 +1,13 @@
 //! Scenario files (`scenarios/*.toml`, schema 1): the command profile, the motion
-//! controller, the simulation, the sensor and the cueing of a flight. Read once into an
-//! immutable [`Scenario`] in SI units; every key that carries a unit names it.
+//! controller, the simulation, the sensor, the cueing of a flight and drive iteration.
+//! Read once into an immutable [`Scenario`] in SI units; every key that carries a unit
+//! names it.
 //!
 //! The scenario sits above the stages: each stage owns its table and parses it
 //! (`[profile]`: [`crate::pipeline::profile`], `[controller]`: [`crate::pipeline::card`],
 //! `[simulation]`: [`crate::physics`], `[sensor]`: [`crate::sensor::imu`], `[cueing]`:
-//! [`crate::flight::cueing`]); this file composes them, checks what spans two stages
+//! [`crate::flight::cueing`]; `[iteration]`, small and read by `twin iterate` alone, is
+//! parsed here, [`Iteration`]); this file composes them, checks what spans two stages
 //! (the card's interval against the profile's samples) and names the file in errors.
 //!
 //! ```toml
@@ -90,6 +92,8 @@ pub struct Scenario {
     /// How a hardware record of this test maps onto the sensor (`[capture]`, for
     /// `twin compare`).
     pub capture: Option<CaptureToml>,
+    /// How `twin iterate` learns the next drive (`[iteration]`, defaults when absent).
+    pub iteration: Iteration,
 }
 
 /// Why a scenario was refused. Each names the file; `Toml` carries toml's line and
@@ -169,6 +173,69 @@ struct ScenarioToml {
     sensor: Option<SensorToml>,
     cueing: Option<ParamsToml>,
     capture: Option<CaptureToml>,
+    iteration: Option<IterationToml>,
+}
+
+/// How `twin iterate` learns the next drive from a run (`[iteration]`): the learning
+/// gain on the model's inverse, and the band of the robustness filter Q, outside which
+/// the drive is left as it was.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Iteration {
+    /// The fraction of the model-inverse correction applied per iteration
+    /// (`learning_gain`, default 1: the whole correction, converged in one run on a
+    /// rig the model describes exactly; below 2 the nominal loop converges).
+    pub learning_gain: f64,
+    /// The band Q passes whole (Hz; `band_hz`, default [1, 20]): above where a test of
+    /// a few seconds tells a position from its accelerations (the double integral
+    /// grows as 1/f²; the thesis's tests run at 1.6 Hz) and below where the card's 10 ms
+    /// points and the servos' loop leave the model's inverse uncertain. Q tapers to zero over
+    /// half an octave below and above (a raised cosine).
+    pub band_hz: [f64; 2],
+}
+
+impl Default for Iteration {
+    fn default() -> Self {
+        Self {
+            learning_gain: 1.0,
+            band_hz: [1.0, 20.0],
+        }
+    }
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IterationToml {
+    learning_gain: Option<f64>,
+    band_hz: Option<[f64; 2]>,
+}
+
+impl IterationToml {
+    fn iteration(&self, contour_interval_s: f64) -> Result<Iteration, Invalid> {
+        let d = Iteration::default();
+        let gain = self.learning_gain.unwrap_or(d.learning_gain);
+        if !(gain.is_finite() && gain > 0.0) {
+            return Err(Invalid::new(
+                "learning_gain",
+                gain.to_string(),
+                "a positive number (1: the model's whole inverse)",
+            ));
+        }
+        let band = self.band_hz.unwrap_or(d.band_hz);
+        let nyquist = 0.5 / contour_interval_s;
+        if !(band[0] > 0.0 && band[0] < band[1] && 1.5 * band[1] < nyquist) {
+            return Err(Invalid::new(
+                "band_hz",
+                format!("{band:?}"),
+                format!(
+                    "[low, high] with 0 < low < high and its taper, 1.5 × high, below the card's {nyquist} Hz"
+                ),
+            ));
+        }
+        Ok(Iteration {
+            learning_gain: gain,
+            band_hz: band,
+        })
+    }
 }
 
 impl Scenario {
@@ -307,7 +374,13 @@ impl Scenario {
             .map_or_else(|| Path::new("runs").join(&raw.name), PathBuf::from);
         let cueing = cueing::Params::from_toml(&raw.cueing.unwrap_or_default())
             .map_err(invalid("cueing"))?;
+        let iteration = raw
+            .iteration
+            .unwrap_or_default()
+            .iteration(controller.contour_interval_s)
+            .map_err(invalid("iteration"))?;
         Ok(Self {
+            iteration,
             capture: raw.capture,
             cueing,
             output_dir,

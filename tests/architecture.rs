@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 /// The library's parts, lowest first: a file may import its own part and those before
 /// it, never one after.
-const LAYERS: [&[&str]; 11] = [
+const LAYERS: [&[&str]; 12] = [
     &["units", "config"],
     &["model"],
     &["pipeline"],
@@ -21,6 +21,7 @@ const LAYERS: [&[&str]; 11] = [
     // test first, the ones built on it next, the regressions over all of them.
     &["study"],
     &["identify", "rehearse", "sweep"],
+    &["iterate"],
     &["regress"],
     &["output"],
 ];

@@ -279,7 +279,11 @@ fn design_test_says_before_the_run_that_its_record_will_do() {
             s.iter().copied().fold(0.0, f64::max),
         );
         let (lo, hi) = (format!("{lo:.decimals$}"), format!("{hi:.decimals$}"));
-        if lo == hi { format!("{lo}{unit}") } else { format!("{lo}–{hi}{unit}") }
+        if lo == hi {
+            format!("{lo}{unit}")
+        } else {
+            format!("{lo}–{hi}{unit}")
+        }
     };
     let figures = format!(
         "(1σ: position {}, rotation {}, interval {}, scale {}, bias {} and {};",

@@ -4,6 +4,7 @@
 //! drawn into a run's folder.
 
 pub mod compare;
+pub mod iterate;
 pub mod kinematics;
 pub mod pipeline;
 pub mod regress;

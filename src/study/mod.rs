@@ -19,6 +19,8 @@
 //! - `analysis.rs`: the record against an expectation, axis by axis;
 //! - `budget.rs`: the error budget computed from the run's variants, against the
 //!   references it is taken against;
+//! - `play.rs`: any set-point table played on the twin and read by the sensor as mounted
+//!   and ideal, and the expectation at its times ([`play`], for `twin iterate`);
 //! - [`cost`]: a run's cost estimated before it starts; [`tune`]: the servos' gains
 //!   chosen for the test (`twin tune`).
 //!
@@ -37,6 +39,7 @@ mod budget;
 mod daq;
 mod expectation;
 mod motion;
+mod play;
 mod results;
 mod run;
 
@@ -44,6 +47,7 @@ pub use analysis::fit_sinusoid;
 pub(crate) use analysis::{compare_signals, rms};
 pub use expectation::{ExpectedSample, expected_record};
 pub(crate) use motion::simulated_plate;
+pub use play::{Played, expectation, play};
 pub use results::*;
 pub use run::run;
 pub(crate) use run::safe_plan;

@@ -1,0 +1,19 @@
+//! Drive iteration (`twin iterate`), the room that makes a rig play the profile: from a
+//! run's record, the table for the next run. Reads the scenario (the model, and its
+//! `[iteration]`: the learning gain and the band), the run's record and, offline, a
+//! plant to stand for the rig; gives the next drive's set-point table, checked against
+//! every limit, and the error per axis before and after.
+//!
+//! The files, one concept each (this one declares them and re-exports what the other
+//! rooms use; none of them imports it):
+//! - `learning.rs`: the learning law, u⁺ = u + Q L e with L the model's inverse (the
+//!   sensor's, linearised along the command, and the servos' loop), and the margin
+//!   |Q (1 − L P)| per band;
+//! - `run.rs`: the loop offline on a plant ([`simulate`]), per iteration the error, the
+//!   rig's motion's share of it and the sensor's own.
+
+mod learning;
+mod run;
+
+pub use learning::{Band, FADE_IN_S, correction, margins, q_filter};
+pub use run::{ENDS_S, IterateError, IterationRow, Simulated, simulate};
