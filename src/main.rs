@@ -142,27 +142,12 @@ enum Command {
         #[arg(long, value_name = "FILE.toml")]
         overlay: Vec<PathBuf>,
     },
-    /// Drive iteration offline: play the scenario's table on a plant the model does not
-    /// know (PLANT.toml laid over the scenario: other servos, clock or mounting), learn
-    /// the next table from the record's error at the sensor, N times; writes DIR's
-    /// table.csv (the last drive's, as `twin export` writes it) and report.json.
-    Iterate {
-        /// Scenario file (TOML) with a [sensor] table: the model of the rig.
-        scenario: PathBuf,
-        /// Iterations to run after the scenario's own table.
-        #[arg(long, value_name = "N")]
-        simulate: usize,
-        /// The rig the iteration is tried on: a TOML laid over the scenario.
-        #[arg(long, value_name = "PLANT.toml")]
-        plant: PathBuf,
-        /// Output folder.
-        #[arg(long)]
-        out: PathBuf,
-        /// Lay this TOML over the model (repeatable), such as the fitted.toml `twin
-        /// compare` writes.
-        #[arg(long, value_name = "FILE.toml")]
-        overlay: Vec<PathBuf>,
-    },
+    /// Drive iteration: from a run's record (--record, the hardware's) the table that
+    /// makes the next run play the profile, or the whole loop offline on a plant the
+    /// model does not know (--simulate N --plant PLANT.toml); writes DIR's table.csv
+    /// (as `twin export` writes it), drive.csv (the drive it was planned from, for
+    /// --drive next time) and report.json.
+    Iterate(cli::iterate::IterateArgs),
     /// Rehearse a rocket flight: cue it onto the rig (classical washout), play it on the
     /// physics twin with the virtual IMU, and say what the test can and cannot reproduce.
     Rehearse {
@@ -286,19 +271,7 @@ fn run(cli: Cli) -> Result<bool> {
             rrd,
         } => cli::compare::compare_cmd(&model, &record, &scenario, map, &out, plots, rrd)
             .map(|_| true),
-        Command::Iterate {
-            scenario,
-            simulate,
-            plant,
-            out,
-            overlay,
-        } => {
-            let file = cli::ScenarioFile {
-                path: &scenario,
-                overlays: &overlay,
-            };
-            cli::iterate::iterate_cmd(&model, file, &plant, simulate, &out).map(|_| true)
-        }
+        Command::Iterate(args) => cli::iterate::iterate_cmd(&model, args).map(|_| true),
         Command::Tune { scenario, pd } => cli::tune::tune_cmd(&model, &scenario, pd).map(|_| true),
         Command::Sim { scenario } => cli::pipeline::sim_cmd(&model, &scenario),
         Command::Scenario {

@@ -132,3 +132,141 @@ fn iterate_writes_the_next_table_and_the_report() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Within this factor of what the model predicted, the error of the next run on a rig
+/// the model did not write (measured on the MuJoCo rig: 1.01–1.27 of the prediction;
+/// the noise is drawn anew for the second run, as a rig's is).
+const PREDICTION_HOLDS: f64 = 1.35;
+
+fn report(dir: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
+}
+
+fn iterate_record(record: &str, drive: Option<&str>, dir: &std::path::Path) -> serde_json::Value {
+    let mut args = vec![
+        "iterate",
+        "scenarios/mixed6.toml",
+        "--record",
+        record,
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    if let Some(d) = drive {
+        args.extend(["--drive", d]);
+    }
+    let out = common::twin(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    report(dir)
+}
+
+/// Each number of two CSV files alike to the digits `twin export` prints.
+fn assert_same_numbers(a: &std::path::Path, b: &str) {
+    let (a, b) = (
+        std::fs::read_to_string(a).unwrap(),
+        std::fs::read_to_string(common::repo_path(b)).unwrap(),
+    );
+    assert_eq!(a.lines().count(), b.lines().count(), "{b}");
+    for (k, (x, y)) in a.lines().zip(b.lines()).enumerate().skip(1) {
+        for (u, v) in x.split(',').zip(y.split(',')) {
+            let (u, v): (f64, f64) = (u.parse().unwrap(), v.parse().unwrap());
+            assert!(
+                (u - v).abs() <= 2e-6,
+                "{b}: line {}: {u} against {v}",
+                k + 1
+            );
+        }
+    }
+}
+
+/// The loop on the independent MuJoCo rig (tests/reference/mujoco: servos × 0.8, the
+/// card at 10.09 ms, the sensor 3 mm off and turned 2°, its own biases and scales):
+/// its record of the scenario's table in, the next table out; MuJoCo's record of that
+/// table (`make_foreign.py --setpoints iterated_table.csv`) has less error on every axis,
+/// as much less as the model predicted.
+#[test]
+fn on_the_independent_rig_the_next_table_lowers_the_error_as_predicted() {
+    let base = std::env::temp_dir().join(format!("twin-iterate-mujoco-{}", std::process::id()));
+    let first = base.join("first");
+    let r1 = iterate_record(
+        "tests/reference/mujoco/foreign_mixed6_1khz.csv",
+        None,
+        &first,
+    );
+    // The committed table and drive are what the twin writes today (MuJoCo's record of
+    // the table is only worth what the table is).
+    assert_same_numbers(
+        &first.join("table.csv"),
+        "tests/reference/mujoco/iterated_table.csv",
+    );
+    assert_same_numbers(
+        &first.join("drive.csv"),
+        "tests/reference/mujoco/iterated_drive.csv",
+    );
+    let second = base.join("second");
+    let r2 = iterate_record(
+        "tests/reference/mujoco/foreign_mixed6_1khz_iterated.csv",
+        Some("tests/reference/mujoco/iterated_drive.csv"),
+        &second,
+    );
+    for axis in ["ax", "ay", "az", "wx", "wy", "wz"] {
+        let before = r1["error_rms"][axis].as_f64().unwrap();
+        let predicted = r1["predicted_error_rms"][axis].as_f64().unwrap();
+        let after = r2["error_rms"][axis].as_f64().unwrap();
+        assert!(
+            after < before && after <= PREDICTION_HOLDS * predicted,
+            "{axis}: {before} before, {after} after, {predicted} predicted"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn a_drive_file_that_is_not_the_scenarios_is_refused_naming_the_line() {
+    let dir = std::env::temp_dir().join(format!("twin-iterate-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(common::repo_path(
+        "tests/reference/mujoco/iterated_drive.csv",
+    ))
+    .unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines[5] = "0.004000,0.1,0.2,460.4,0,0,zero";
+    let bad = dir.join("drive.csv");
+    std::fs::write(&bad, lines.join("\n")).unwrap();
+    let out_dir = dir.join("out");
+    let out = common::twin(&[
+        "iterate",
+        "scenarios/mixed6.toml",
+        "--record",
+        "tests/reference/mujoco/foreign_mixed6_1khz.csv",
+        "--drive",
+        bad.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("drive.csv: line 6: `yaw_deg` = \"zero\""),
+        "{err}"
+    );
+    assert!(!out_dir.exists());
+    // Offline and from a record at once: refused by the command line.
+    let out = common::twin(&[
+        "iterate",
+        "scenarios/mixed6.toml",
+        "--record",
+        "tests/reference/mujoco/foreign_mixed6_1khz.csv",
+        "--simulate",
+        "1",
+        "--plant",
+        "scenarios/plants/mixed6_unknown.toml",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -367,11 +367,11 @@ fn the_fitted_overlay_is_the_next_prediction() {
     ] {
         assert!(dir.join(file).exists(), "{file}");
     }
-    // README: "On the mixed fixture: 0.67 MB", at the digit it states.
+    // README: "On the mixed fixture: 0.675 MB (within 1 kB from run to run …)".
     let rrd_mb = std::fs::metadata(dir.join("compare.rrd")).unwrap().len() as f64 * 1e-6;
     let readme = std::fs::read_to_string(common::repo_path("README.md")).unwrap();
-    assert!(readme.contains("On the mixed fixture: 0.67 MB,"));
-    assert!((rrd_mb - 0.67).abs() <= 0.005, "{rrd_mb} MB");
+    assert!(readme.contains("On the mixed fixture: 0.675 MB (within 1 kB"));
+    assert!((rrd_mb - 0.675).abs() <= 0.001, "{rrd_mb} MB");
     let numbers: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
     let interval = numbers["identification"]["parameters"]["actual_interval_ms"]["fitted"]

@@ -1,24 +1,84 @@
-//! `twin iterate`: drive iteration offline, on a plant the model does not know.
+//! `twin iterate`: drive iteration, from a hardware run's record or offline on a plant.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use serde_json::{Value, json};
 
 use super::ScenarioFile;
-use twin::iterate::{self, IterationRow, Simulated};
+use twin::iterate::{self, Band, IterationRow, Simulated, drive};
 use twin::model::RigModel;
 use twin::output::run_dir::RunDir;
+use twin::pipeline::profile;
+use twin::record::{self, CaptureToml};
 use twin::scenario::Scenario;
+
+/// `twin iterate`'s arguments.
+#[derive(clap::Args)]
+pub struct IterateArgs {
+    /// Scenario file (TOML) with a [sensor] table: the model of the rig.
+    pub scenario: PathBuf,
+    /// The hardware run's record (CSV, LabVIEW .lvm, NI .tdms), as `twin compare`
+    /// reads it.
+    #[arg(long, value_name = "RECORD", conflicts_with_all = ["simulate", "plant"], required_unless_present = "simulate")]
+    pub record: Option<PathBuf>,
+    /// The record's channel map (default: the scenario's [capture]).
+    #[arg(long, value_name = "MAP.toml", requires = "record")]
+    pub map: Option<PathBuf>,
+    /// The drive the recorded run's table was planned from (the drive.csv of the
+    /// iteration before; default: the scenario's own command).
+    #[arg(long, value_name = "DRIVE.csv", requires = "record")]
+    pub drive: Option<PathBuf>,
+    /// Iterations to run offline after the scenario's own table.
+    #[arg(long, value_name = "N", requires = "plant")]
+    pub simulate: Option<usize>,
+    /// The rig the offline iteration is tried on: a TOML laid over the scenario.
+    #[arg(long, value_name = "PLANT.toml", requires = "simulate")]
+    pub plant: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also draw the error against iteration (iteration_error.png; offline).
+    #[arg(long)]
+    pub plots: bool,
+    /// Lay this TOML over the model (repeatable), such as the fitted.toml `twin
+    /// compare` writes.
+    #[arg(long, value_name = "FILE.toml")]
+    pub overlay: Vec<PathBuf>,
+}
+
+/// `twin iterate`: from a record, or offline.
+pub fn iterate_cmd(model: &RigModel, a: IterateArgs) -> Result<()> {
+    let file = ScenarioFile {
+        path: &a.scenario,
+        overlays: &a.overlay,
+    };
+    match (&a.record, a.simulate, &a.plant) {
+        (Some(record), _, _) => from_record_cmd(
+            model,
+            file,
+            record,
+            a.map.as_deref(),
+            a.drive.as_deref(),
+            &a.out,
+        ),
+        (None, Some(n), Some(plant)) => simulate_cmd(model, file, plant, n, &a.out, a.plots),
+        _ => {
+            anyhow::bail!("iterate: give --record RECORD, or --simulate N with --plant PLANT.toml")
+        }
+    }
+}
 
 const AXES: [&str; 6] = ["ax", "ay", "az", "wx", "wy", "wz"];
 
-pub fn iterate_cmd(
+/// `--simulate N --plant PLANT.toml`.
+pub fn simulate_cmd(
     model: &RigModel,
     file: ScenarioFile,
     plant_path: &Path,
     iterations: usize,
     out: &Path,
+    plots: bool,
 ) -> Result<()> {
     let scenario = file.load()?;
     let plant = Scenario::load_with(file.path, &[plant_path.to_path_buf()])?;
@@ -51,25 +111,112 @@ pub fn iterate_cmd(
             println!("the rig's motion still adds more than the sensor's own error on some axis")
         }
     }
-    let mut table = Vec::new();
-    s.table
-        .write_csv(&mut table, &[])
-        .context("cannot write the table")?;
-    run.write("table.csv", &String::from_utf8_lossy(&table))?;
-    let dir = run.finish(report(&scenario, plant_path, &s))?;
+    write_table(&mut run, &s.table, &s.drive)?;
+    if plots {
+        let figures = twin::output::plots::iteration_figures(&scenario.name, &s);
+        super::write_figures(&mut run, &figures, std::io::stdout())?;
+    }
+    let dir = run.finish(simulated_report(&scenario, plant_path, &s))?;
     println!("wrote {}", dir.display());
+    Ok(())
+}
+
+/// `--record RECORD [--map MAP] [--drive DRIVE.csv]`.
+pub fn from_record_cmd(
+    model: &RigModel,
+    file: ScenarioFile,
+    record_path: &Path,
+    map: Option<&Path>,
+    drive_path: Option<&Path>,
+    out: &Path,
+) -> Result<()> {
+    let scenario = file.load()?;
+    let capture = match map {
+        Some(m) => CaptureToml::load(m).map_err(anyhow::Error::msg)?,
+        None => scenario.capture.clone().unwrap_or_default(),
+    };
+    let channels = record::load(record_path, &capture)?;
+    let reference = profile::integrate(&scenario.profile, &model.geometry.home)
+        .with_context(|| file.path.display().to_string())?;
+    let played = match drive_path {
+        Some(p) => drive::read(p, &reference).map_err(anyhow::Error::msg)?,
+        None => reference.clone(),
+    };
+    let mut run = RunDir::begin(out)?;
+    let context = || format!("{} against {}", record_path.display(), file.path.display());
+    let r = iterate::from_record(model, &scenario, &played, &channels).with_context(context)?;
+    println!(
+        "{}: the command's start at {:.4} s of the record; learning gain {}, band {}–{} Hz",
+        record_path.display(),
+        r.command_start_in_record_s,
+        scenario.iteration.learning_gain,
+        scenario.iteration.band_hz[0],
+        scenario.iteration.band_hz[1]
+    );
+    print!("{:<34}", "");
+    for axis in AXES {
+        print!(" {axis:>7}");
+    }
+    println!();
+    for (label, v) in [
+        ("error vs expected, this run", &r.error_rms),
+        (
+            "predicted for the next table",
+            &r.learned.predicted_error_rms,
+        ),
+    ] {
+        print!("{label:<34}");
+        for x in v {
+            print!(" {x:>7.4}");
+        }
+        println!();
+    }
+    write_table(&mut run, &r.learned.table, &r.learned.drive)?;
+    let report = json!({
+        "command": "iterate",
+        "scenario": scenario.name,
+        "record": record_path.display().to_string(),
+        "drive": drive_path.map(|p| p.display().to_string()),
+        "command_start_in_record_s": r.command_start_in_record_s,
+        "iteration": law_json(&scenario),
+        "margins": margins_json(&r.margins),
+        "error_rms": by_axis(&r.error_rms),
+        "whole_record_error_rms": by_axis(&r.whole_record_error_rms),
+        "predicted_error_rms": by_axis(&r.learned.predicted_error_rms),
+        "table": "table.csv",
+        "next_drive": "drive.csv",
+    });
+    let dir = run.finish(report)?;
+    println!(
+        "wrote {}: load table.csv into the card, run the test again, and give this folder's drive.csv to the next `twin iterate --drive`",
+        dir.display()
+    );
+    Ok(())
+}
+
+fn write_table(
+    run: &mut RunDir,
+    table: &twin::pipeline::setpoints::SetpointTable,
+    next: &twin::pipeline::profile::Trajectory,
+) -> Result<()> {
+    let mut text = Vec::new();
+    table
+        .write_csv(&mut text, &[])
+        .context("cannot write the table")?;
+    run.write("table.csv", &String::from_utf8_lossy(&text))?;
+    run.write("drive.csv", &drive::to_csv(next))?;
     Ok(())
 }
 
 fn print_rows(rows: &[IterationRow]) {
     println!(
-        "{:<10} {:>40}   {:>40}   {:>40}",
+        "{:<10} {:>48}   {:>48}   {:>48}",
         "", "error vs expected (m/s², rad/s)", "the rig's motion", "the sensor's own"
     );
     print!("{:<10}", "iteration");
     for _ in 0..3 {
         for axis in AXES {
-            print!(" {axis:>6}");
+            print!(" {axis:>7}");
         }
         print!("  ");
     }
@@ -78,7 +225,7 @@ fn print_rows(rows: &[IterationRow]) {
         print!("{:<10}", r.iteration);
         for values in [&r.error_rms, &r.motion_error_rms, &r.sensor_own_rms] {
             for v in values {
-                print!(" {v:>6.4}");
+                print!(" {v:>7.4}");
             }
             print!("  ");
         }
@@ -95,25 +242,37 @@ fn by_axis(values: &[f64; 6]) -> Value {
     )
 }
 
-fn report(scenario: &Scenario, plant: &Path, s: &Simulated) -> Value {
+fn law_json(scenario: &Scenario) -> Value {
     json!({
+        "learning_gain": scenario.iteration.learning_gain,
+        "band_hz": scenario.iteration.band_hz,
+    })
+}
+
+fn margins_json(bands: &[Band]) -> Value {
+    bands
+        .iter()
+        .map(|b| json!({"from_hz": b.from_hz, "to_hz": b.to_hz, "margin": b.margin}))
+        .collect()
+}
+
+fn simulated_report(scenario: &Scenario, plant: &Path, s: &Simulated) -> Value {
+    json!({
+        "command": "iterate",
         "scenario": scenario.name,
         "plant": plant.display().to_string(),
-        "iteration": {
-            "learning_gain": scenario.iteration.learning_gain,
-            "band_hz": scenario.iteration.band_hz,
-        },
-        "margins": s.margins.iter().map(|b| json!({
-            "from_hz": b.from_hz, "to_hz": b.to_hz, "margin": b.margin,
-        })).collect::<Vec<_>>(),
+        "iteration": law_json(scenario),
+        "margins": margins_json(&s.margins),
         "iterations": s.rows.iter().map(|r| json!({
             "iteration": r.iteration,
             "error_rms": by_axis(&r.error_rms),
             "whole_record_error_rms": by_axis(&r.whole_record_error_rms),
             "motion_error_rms": by_axis(&r.motion_error_rms),
             "sensor_own_rms": by_axis(&r.sensor_own_rms),
+            "predicted_error_rms": r.predicted_error_rms.as_ref().map(by_axis),
         })).collect::<Vec<_>>(),
         "below_the_sensor_at": s.below_the_sensor_at,
         "table": "table.csv",
+        "next_drive": "drive.csv",
     })
 }

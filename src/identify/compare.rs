@@ -200,29 +200,11 @@ pub fn compare(
         first_s: rows[0].time_s,
         interval_s: rows[1].time_s - rows[0].time_s,
     };
+    let offset_s = offset_of(record, scenario, rows)?;
     let n = values[0].len();
-    if n < 3 {
-        return Err(StudyError::Failed(format!(
-            "the record has {n} sample(s); expected the whole move recorded"
-        )));
-    }
     let dt = record.interval_s;
     let times: Vec<f64> = (0..n).map(|k| record.start_s + k as f64 * dt).collect();
     let duration = scenario.profile.duration_s;
-    // A channel whose prediction hardly moves (a gyro in a pure translation) weighs
-    // as its noise: its residual is the noise at every offset.
-    let stated = super::predicted_noise(
-        spec_of(scenario)?,
-        1.0 / record.interval_s,
-        quiet.simulation.dt_s,
-    );
-    let spread = |c: usize| {
-        let v: Vec<f64> = rows.iter().map(|r| r.recorded[c]).collect();
-        let mean = v.iter().sum::<f64>() / v.len() as f64;
-        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64 + stated[c].sigma.powi(2)
-    };
-    let weights: [f64; 6] = std::array::from_fn(|c| 1.0 / spread(c));
-    let offset_s = align(&values, &times, &twin, &weights, duration)?;
 
     // The overlap, the reading at rest before the move, and the comparisons.
     let command_time: Vec<f64> = times.iter().map(|t| t - offset_s).collect();
@@ -352,6 +334,47 @@ fn correlation(a: &[f64], b: &[f64]) -> f64 {
     } else {
         0.0
     }
+}
+
+/// The record's time of the command's start (s, its own time base): where `record`
+/// best matches the twin's prediction `rows` (every channel weighed by the inverse of
+/// the prediction's spread plus the sensor's noise), as [`compare`] aligns it; for a
+/// prediction of another table than the scenario's own (`twin iterate`).
+pub fn offset_of(
+    record: &SensorChannels,
+    scenario: &Scenario,
+    rows: &[Row],
+) -> Result<f64, StudyError> {
+    let values = physical(record, scenario)?;
+    let n = values.first().map_or(0, Vec::len);
+    if n < 3 || rows.len() < 2 {
+        return Err(StudyError::Failed(format!(
+            "the record has {n} sample(s); expected the whole move recorded"
+        )));
+    }
+    let twin = Signal {
+        rows,
+        first_s: rows[0].time_s,
+        interval_s: rows[1].time_s - rows[0].time_s,
+    };
+    let dt = record.interval_s;
+    let times: Vec<f64> = (0..n).map(|k| record.start_s + k as f64 * dt).collect();
+    // A channel whose prediction hardly moves (a gyro in a pure translation) weighs
+    // as its noise: its residual is the noise at every offset.
+    let stated = super::predicted_noise(spec_of(scenario)?, 1.0 / dt, scenario.simulation.dt_s);
+    let spread = |c: usize| {
+        let v: Vec<f64> = rows.iter().map(|r| r.recorded[c]).collect();
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64 + stated[c].sigma.powi(2)
+    };
+    let weights: [f64; 6] = std::array::from_fn(|c| 1.0 / spread(c));
+    align(
+        &values,
+        &times,
+        &twin,
+        &weights,
+        scenario.profile.duration_s,
+    )
 }
 
 /// The record's time of the command's start: [`misfit`] least over every offset at which

@@ -9,11 +9,17 @@
 //! - `learning.rs`: the learning law, u⁺ = u + Q L e with L the model's inverse (the
 //!   sensor's, linearised along the command, and the servos' loop), and the margin
 //!   |Q (1 − L P)| per band;
-//! - `run.rs`: the loop offline on a plant ([`simulate`]), per iteration the error, the
-//!   rig's motion's share of it and the sensor's own.
+//! - `run.rs`: the next drive from a hardware run's record ([`from_record`]) and the
+//!   loop offline on a plant ([`simulate`]), per iteration the error, the rig's
+//!   motion's share of it, the sensor's own and what the model predicted;
+//! - `drive.rs`: the drive a table was planned from, as `drive.csv`, written beside
+//!   each table and read back for the next iteration.
 
+pub mod drive;
 mod learning;
 mod run;
 
 pub use learning::{Band, FADE_IN_S, correction, margins, q_filter};
-pub use run::{ENDS_S, IterateError, IterationRow, Simulated, simulate};
+pub use run::{
+    ENDS_S, FromRecord, IterateError, IterationRow, Learned, Simulated, from_record, simulate,
+};

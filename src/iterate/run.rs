@@ -7,11 +7,13 @@
 use nalgebra::Vector6;
 
 use super::learning::{Band, correction, margins};
+use crate::identify::compare;
 use crate::model::RigModel;
 use crate::pipeline::profile::{self, Trajectory};
 use crate::pipeline::setpoints::SetpointTable;
+use crate::record::SensorChannels;
 use crate::scenario::Scenario;
-use crate::study::{self, Played, StudyError};
+use crate::study::{self, Played, Row, StudyError};
 
 /// One iteration's run, per axis [ax ay az wx wy wz] (m/s², rad/s; RMS over the record).
 #[derive(Clone, Debug, PartialEq)]
@@ -29,6 +31,9 @@ pub struct IterationRow {
     /// The record against the ideal sensor on the same motion: the sensor's own error
     /// (noise, bias, scale, cross-axis, quantisation), which no drive can remove.
     pub sensor_own_rms: [f64; 6],
+    /// What the model predicted for this run's error from the run before (none for
+    /// the first).
+    pub predicted_error_rms: Option<[f64; 6]>,
 }
 
 impl IterationRow {
@@ -45,7 +50,9 @@ pub struct Simulated {
     pub rows: Vec<IterationRow>,
     /// The margin |Q (1 − L P)| per band, with P the plant's servos.
     pub margins: Vec<Band>,
-    /// The last drive's table, as `twin export` writes it.
+    /// The last drive.
+    pub drive: Trajectory,
+    /// Its table, as `twin export` writes it.
     pub table: SetpointTable,
     /// The first iteration whose motion error is below the sensor's own on every axis.
     pub below_the_sensor_at: Option<usize>,
@@ -125,6 +132,125 @@ fn moved(drive: &Trajectory, times_s: &[f64], delta: &[Vector6<f64>], pace: f64)
     next
 }
 
+/// The learning law's margins on `plant_gains`, refused if any band's passes 1.
+fn checked_margins(
+    model: &RigModel,
+    scenario: &Scenario,
+    reference: &Trajectory,
+    plant_gains: &crate::pipeline::card::ServoGains,
+) -> Result<Vec<Band>, IterateError> {
+    let law = scenario.iteration;
+    let bands = margins(
+        model,
+        reference,
+        &scenario.simulation.gains,
+        plant_gains,
+        &law,
+    );
+    match bands.iter().find(|b| b.margin >= 1.0) {
+        Some(b) => Err(IterateError::Diverges {
+            gain: law.learning_gain,
+            from_hz: b.from_hz,
+            to_hz: b.to_hz,
+            margin: b.margin,
+        }),
+        None => Ok(bands),
+    }
+}
+
+/// The samples the comparison keeps: the record without its first and last [`ENDS_S`]
+/// of the command's duration.
+fn within_ends(scenario: &Scenario, times_s: &[f64]) -> Vec<bool> {
+    let end = scenario.profile.duration_s;
+    times_s
+        .iter()
+        .map(|&t| t >= ENDS_S && t <= end - ENDS_S)
+        .collect()
+}
+
+/// `played`'s ideal reading at `times_s`, linear between its samples.
+fn ideal_at(played: &Played, times_s: &[f64]) -> Vec<[f64; 6]> {
+    let t = &played.times_s;
+    let dt = t[1] - t[0];
+    times_s
+        .iter()
+        .map(|&time| {
+            let x = ((time - t[0]) / dt).clamp(0.0, (t.len() - 1) as f64);
+            let k = (x.floor() as usize).min(t.len() - 2);
+            let f = x - k as f64;
+            let (a, b) = (played.ideal[k], played.ideal[k + 1]);
+            std::array::from_fn(|c| a[c] * (1.0 - f) + b[c] * f)
+        })
+        .collect()
+}
+
+/// What one run teaches the model.
+#[derive(Clone, Debug)]
+pub struct Learned {
+    /// The next drive.
+    pub drive: Trajectory,
+    /// Its table, checked against every limit.
+    pub table: SetpointTable,
+    /// The error the model predicts for the next run, per axis (the comparison's
+    /// window): this run's less what the change of drive changes in the model's reading.
+    pub predicted_error_rms: [f64; 6],
+}
+
+/// The next drive from a run of `drive` (its table `table`) whose record at the
+/// command's times `times_s` (uniform) reads `recorded`; the model is `scenario`.
+/// `iteration` names the next drive in a refusal.
+#[allow(clippy::too_many_arguments)]
+fn learn(
+    model: &RigModel,
+    scenario: &Scenario,
+    reference: &Trajectory,
+    drive: &Trajectory,
+    table: &SetpointTable,
+    times_s: &[f64],
+    recorded: &[[f64; 6]],
+    iteration: usize,
+) -> Result<Learned, IterateError> {
+    let spec = scenario.sensor.as_ref().ok_or(StudyError::NoSensor)?;
+    let expected = study::expectation(scenario, reference, times_s)?;
+    let error: Vec<[f64; 6]> = expected
+        .iter()
+        .zip(recorded)
+        .map(|(e, r)| std::array::from_fn(|c| e[c] - r[c]))
+        .collect();
+    let delta = correction(
+        model,
+        spec,
+        &scenario.simulation.gains,
+        reference,
+        &scenario.iteration,
+        times_s,
+        &error,
+    );
+    let c = &scenario.controller;
+    let next = moved(
+        drive,
+        times_s,
+        &delta,
+        c.planning_interval_s() / c.actual_interval_s,
+    );
+    let next_table = study::safe_plan(model, scenario, &next)
+        .map_err(|error| IterateError::Unsafe { iteration, error })?
+        .setpoints;
+    let span = scenario.profile.duration_s;
+    let before = study::play(model, scenario, drive, table, span, scenario.seed)?;
+    let after = study::play(model, scenario, &next, &next_table, span, scenario.seed)?;
+    let (before, after) = (ideal_at(&before, times_s), ideal_at(&after, times_s));
+    let predicted: Vec<[f64; 6]> = (0..times_s.len())
+        .map(|k| std::array::from_fn(|ch| error[k][ch] - (after[k][ch] - before[k][ch])))
+        .collect();
+    let zero = vec![[0.0; 6]; predicted.len()];
+    Ok(Learned {
+        drive: next,
+        table: next_table,
+        predicted_error_rms: rms_by_axis(&predicted, &zero, &within_ends(scenario, times_s)),
+    })
+}
+
 /// Runs `iterations` of drive iteration of `scenario` (the model) on `plant` (the same
 /// test on another rig: a scenario overlay), from the scenario's own table. Refused
 /// before any run if the margin on the plant passes 1 in any band, and at the first
@@ -135,51 +261,25 @@ pub fn simulate(
     plant: &Scenario,
     iterations: usize,
 ) -> Result<Simulated, IterateError> {
-    let spec = scenario.sensor.as_ref().ok_or(StudyError::NoSensor)?;
-    let law = scenario.iteration;
     let reference = profile::integrate(&scenario.profile, &model.geometry.home)
         .map_err(|e| StudyError::Failed(e.to_string()))?;
-    let bands = margins(
-        model,
-        &reference,
-        &scenario.simulation.gains,
-        &plant.simulation.gains,
-        &law,
-    );
-    if let Some(b) = bands.iter().find(|b| b.margin >= 1.0) {
-        return Err(IterateError::Diverges {
-            gain: law.learning_gain,
-            from_hz: b.from_hz,
-            to_hz: b.to_hz,
-            margin: b.margin,
-        });
-    }
-    let c = &scenario.controller;
-    let pace = c.planning_interval_s() / c.actual_interval_s;
+    let bands = checked_margins(model, scenario, &reference, &plant.simulation.gains)?;
     let mut drive = reference.clone();
+    let mut table = study::safe_plan(model, scenario, &drive)?.setpoints;
+    let mut predicted = None;
     let mut rows = Vec::new();
-    let mut record_s: Option<f64> = None;
+    // The record over the command's duration, on the command's time, as the thesis
+    // compares (the expectation holds the command's last value after it).
+    let span = scenario.profile.duration_s;
     loop {
         let k = rows.len();
-        let table = study::safe_plan(model, scenario, &drive)
-            .map_err(|error| IterateError::Unsafe {
-                iteration: k,
-                error,
-            })?
-            .setpoints;
-        // The record over the command's duration, on the command's time, as the thesis
-        // compares (the expectation holds the command's last value after it).
-        let span = *record_s.get_or_insert(scenario.profile.duration_s);
         let Played {
             times_s,
             recorded,
             ideal,
         } = study::play(model, plant, &drive, &table, span, plant.seed + k as u64)?;
         let expected = study::expectation(scenario, &reference, &times_s)?;
-        let within: Vec<bool> = times_s
-            .iter()
-            .map(|&t| t >= ENDS_S && t <= span - ENDS_S)
-            .collect();
+        let within = within_ends(scenario, &times_s);
         let whole = vec![true; times_s.len()];
         rows.push(IterationRow {
             iteration: k,
@@ -187,29 +287,107 @@ pub fn simulate(
             motion_error_rms: rms_by_axis(&ideal, &expected, &within),
             sensor_own_rms: rms_by_axis(&recorded, &ideal, &within),
             whole_record_error_rms: rms_by_axis(&recorded, &expected, &whole),
+            predicted_error_rms: predicted,
         });
         if k == iterations {
             return Ok(Simulated {
                 below_the_sensor_at: rows.iter().position(IterationRow::below_the_sensor),
                 rows,
                 margins: bands,
+                drive,
                 table,
             });
         }
-        let error: Vec<[f64; 6]> = expected
-            .iter()
-            .zip(&recorded)
-            .map(|(e, r)| std::array::from_fn(|c| e[c] - r[c]))
-            .collect();
-        let delta = correction(
+        let l = learn(
             model,
-            spec,
-            &scenario.simulation.gains,
+            scenario,
             &reference,
-            &law,
+            &drive,
+            &table,
             &times_s,
-            &error,
-        );
-        drive = moved(&drive, &times_s, &delta, pace);
+            &recorded,
+            k + 1,
+        )?;
+        (drive, table, predicted) = (l.drive, l.table, Some(l.predicted_error_rms));
     }
+}
+
+/// One hardware run learned from ([`from_record`]).
+#[derive(Clone, Debug)]
+pub struct FromRecord {
+    /// The record's time of the command's start, in its own time base (s).
+    pub command_start_in_record_s: f64,
+    /// The record against the expectation, per axis (the comparison's window).
+    pub error_rms: [f64; 6],
+    /// The same over the whole record within the command's duration.
+    pub whole_record_error_rms: [f64; 6],
+    /// The margin per band, with the model as the plant (|1 − γ| where Q passes).
+    pub margins: Vec<Band>,
+    /// What the run teaches: the next drive, its table, the predicted error.
+    pub learned: Learned,
+}
+
+/// The next drive from a hardware run of `drive` recorded as `record`. `scenario` is
+/// the model (with a `fitted.toml` overlay where the rig was identified). The record
+/// is aligned as `twin compare` aligns it, against the model playing `drive`'s table
+/// (not the scenario's own: an iterated drive leads it), and compared on the command's
+/// time over its duration.
+pub fn from_record(
+    model: &RigModel,
+    scenario: &Scenario,
+    drive: &Trajectory,
+    record: &SensorChannels,
+) -> Result<FromRecord, IterateError> {
+    let reference = profile::integrate(&scenario.profile, &model.geometry.home)
+        .map_err(|e| StudyError::Failed(e.to_string()))?;
+    let bands = checked_margins(model, scenario, &reference, &scenario.simulation.gains)?;
+    let table = study::safe_plan(model, scenario, drive)?.setpoints;
+    // The model's prediction of this drive, over the card's play and a little after.
+    let c = &scenario.controller;
+    let stretch = (c.actual_interval_s / c.planning_interval_s()).max(1.0);
+    let span = scenario.profile.duration_s * stretch * 1.02 + 0.1;
+    let prediction = study::play(model, scenario, drive, &table, span, scenario.seed)?;
+    let rows: Vec<Row> = prediction
+        .times_s
+        .iter()
+        .zip(&prediction.ideal)
+        .map(|(&time_s, &ideal)| Row {
+            time_s,
+            recorded: ideal,
+            volts: [0.0; 6],
+            thesis: [0.0; 6],
+            physics: [0.0; 6],
+        })
+        .collect();
+    let offset_s = compare::offset_of(record, scenario, &rows)?;
+    let data = compare::record_data(record, scenario)?;
+    let end = scenario.profile.duration_s;
+    let (times, recorded): (Vec<f64>, Vec<[f64; 6]>) = (0..data.times_s.len())
+        .map(|k| {
+            (
+                data.times_s[k] - offset_s,
+                std::array::from_fn(|ch| data.values[ch][k]),
+            )
+        })
+        .filter(|(t, _)| *t >= 0.0 && *t <= end)
+        .unzip();
+    if times.len() < 3 {
+        return Err(StudyError::Failed(format!(
+            "the record overlaps the command in {} sample(s); expected the whole move recorded",
+            times.len()
+        ))
+        .into());
+    }
+    let (times_s, recorded) = (&times[..], &recorded[..]);
+    let expected = study::expectation(scenario, &reference, times_s)?;
+    let learned = learn(
+        model, scenario, &reference, drive, &table, times_s, recorded, 1,
+    )?;
+    Ok(FromRecord {
+        command_start_in_record_s: offset_s,
+        error_rms: rms_by_axis(recorded, &expected, &within_ends(scenario, times_s)),
+        whole_record_error_rms: rms_by_axis(recorded, &expected, &vec![true; times_s.len()]),
+        margins: bands,
+        learned,
+    })
 }

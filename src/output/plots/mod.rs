@@ -11,11 +11,12 @@
 //! `figure.rs`; `draw.rs` draws it (panels, marks, spans, bars, axes and the
 //! font); each command's figures are a file of their own: `study.rs` (`twin scenario`),
 //! `compare.rs` (`twin compare`), `regress.rs` (`twin regress`), `rehearse.rs` (`twin
-//! rehearse`) and `sweep.rs` (`twin sweep`).
+//! rehearse`), `sweep.rs` (`twin sweep`) and `iterate.rs` (`twin iterate`).
 
 mod compare;
 mod draw;
 mod figure;
+mod iterate;
 mod regress;
 mod rehearse;
 mod study;
@@ -24,6 +25,7 @@ mod sweep;
 pub use compare::compare_figures;
 pub use draw::{render, render_all};
 pub use figure::*;
+pub use iterate::iteration_figures;
 pub use regress::{chapter2_figures, chapter3_figures};
 pub use rehearse::rehearsal_figures;
 pub use study::study_figures;

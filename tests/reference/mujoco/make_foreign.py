@@ -17,6 +17,8 @@ channels: `Time (s),AR10 Ax (V),...`.
     python3 tests/reference/mujoco/make_foreign.py     # ~40 s on one core
     python3 tests/reference/mujoco/make_foreign.py --seed 26   # the same rig, other noise:
                                                                # foreign_mixed6_1khz_seed26.csv
+    python3 tests/reference/mujoco/make_foreign.py --setpoints TABLE.csv --name STEM --seed N
+        # the same rig playing another table (twin iterate's table.csv): STEM.csv
 """
 
 import json
@@ -94,7 +96,10 @@ def main():
     DAQ_HZ = extra.get("rate_hz", DAQ_HZ)
     ref.SENSOR_P = np.array([t[f"sensor_position_{a}_mm"] for a in "xyz"]) * 1e-3
     links, joints, balls = ref.parse_urdf(ref.URDF)
-    interval, pts = ref.read_setpoints(HERE / extra.get("setpoints", "cards_mixed6_setpoints.csv"))
+    table = HERE / extra.get("setpoints", "cards_mixed6_setpoints.csv")
+    if "--setpoints" in sys.argv:  # another table on the same rig (`twin iterate`'s)
+        table = Path(sys.argv[sys.argv.index("--setpoints") + 1])
+    interval, pts = ref.read_setpoints(table)
     card = cards.Card(extra.get("interpolation", "cubic"), t["actual_interval_ms"] * 1e-3, pts)
     rig = cards.CardRig(links, joints, balls, ref.REF_DT, t["servo_gain_scale"])
     # The DAQ's samples: before the move the rig rests on the first point; the reference
@@ -141,6 +146,8 @@ def main():
     name = f"{stem}_quiet.csv" if QUIET else f"{stem}.csv"
     if case:
         name = f"foreign_{case}.csv"
+    if "--name" in sys.argv:
+        name = sys.argv[sys.argv.index("--name") + 1] + ".csv"
     with open(out_dir / name, "w") as fh:
         fh.write("Time (s),AR10 Ax (V),AR10 Ay (V),AR10 Az (V),AR10 Wx (V),AR10 Wy (V),AR10 Wz (V)\n")
         for i in range(n):
@@ -153,7 +160,7 @@ def main():
         "samples": n,
         "parameters": t,
     }
-    if QUIET:
+    if QUIET or "--name" in sys.argv:
         return
     truth_name = f"foreign_{case}_truth.json" if case else (
         "foreign_mixed6_truth.json" if SEED == 25 else f"{stem}_truth.json")
