@@ -270,3 +270,48 @@ fn a_drive_file_that_is_not_the_scenarios_is_refused_naming_the_line() {
     assert!(!out.status.success());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A rehearsal's cue iterated at the sensor (issue #29): the sample flight cued onto
+/// the rig as `twin rehearse` cues it, on the same unknown plant. The one axis whose
+/// motion error passes the sensor's own before (az) falls below it in one iteration,
+/// the learned change cut where it would drive leg 3 past its −125 mm limit (the cue
+/// runs that leg to the limit near 3.4 s). Not yet met, and
+/// reported (README, "Drive iteration"): ax and ay, below the sensor's own before, grow
+/// from iteration to iteration (also on a noiseless plant that is the model), so the
+/// cue is not yet played to the sensor's noise on every axis.
+#[test]
+fn a_rehearsals_cue_iterated_brings_its_worst_axis_below_the_sensor() {
+    let model = common::sp100d();
+    let base_path = common::repo_path("scenarios/rehearse.toml");
+    let flight = twin::flight::Flight::load(
+        common::repo_path("assets/flights/sample_openrocket.csv"),
+        Default::default(),
+    )
+    .unwrap();
+    let cued = |s: Scenario| {
+        twin::rehearse::cued_scenario(&model, &flight, &s)
+            .unwrap()
+            .0
+    };
+    let scenario = cued(Scenario::load(&base_path).unwrap());
+    let plant = cued(
+        Scenario::load_with(
+            &base_path,
+            &[PathBuf::from(common::repo_path(
+                "scenarios/plants/mixed6_unknown.toml",
+            ))],
+        )
+        .unwrap(),
+    );
+    let s = iterate::simulate(&model, &scenario, &plant, 1).unwrap();
+    let (before, after) = (&s.rows[0], &s.rows[1]);
+    const AZ: usize = 2;
+    assert!(
+        before.motion_error_rms[AZ] > before.sensor_own_rms[AZ],
+        "{before:?}"
+    );
+    assert!(
+        after.motion_error_rms[AZ] < after.sensor_own_rms[AZ],
+        "{after:?}"
+    );
+}

@@ -35,6 +35,11 @@ pub struct IterateArgs {
     /// The rig the offline iteration is tried on: a TOML laid over the scenario.
     #[arg(long, value_name = "PLANT.toml", requires = "simulate")]
     pub plant: Option<PathBuf>,
+    /// Iterate a rehearsal's cue instead of the scenario's profile: this flight (an
+    /// OpenRocket or RocketPy export) cued onto the rig as `twin rehearse` cues it, the
+    /// scenario being its base.
+    #[arg(long, value_name = "FLIGHT")]
+    pub flight: Option<PathBuf>,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
@@ -53,16 +58,44 @@ pub fn iterate_cmd(model: &RigModel, a: IterateArgs) -> Result<()> {
         path: &a.scenario,
         overlays: &a.overlay,
     };
+    let flight = match &a.flight {
+        Some(path) => Some(twin::flight::Flight::load(path, Default::default())?),
+        None => None,
+    };
+    let cued = |s: Scenario| -> Result<Scenario> {
+        match &flight {
+            Some(f) => Ok(twin::rehearse::cued_scenario(model, f, &s)
+                .map_err(anyhow::Error::msg)
+                .with_context(|| format!("cueing {}", f.source))?
+                .0),
+            None => Ok(s),
+        }
+    };
     match (&a.record, a.simulate, &a.plant) {
         (Some(record), _, _) => from_record_cmd(
             model,
-            file,
+            cued(file.load()?)?,
+            file.path,
             record,
             a.map.as_deref(),
             a.drive.as_deref(),
             &a.out,
         ),
-        (None, Some(n), Some(plant)) => simulate_cmd(model, file, plant, n, &a.out, a.plots),
+        (None, Some(n), Some(plant)) => {
+            let model_scenario = cued(file.load()?)?;
+            let plant_scenario =
+                cued(Scenario::load_with(file.path, std::slice::from_ref(plant))?)?;
+            simulate_cmd(
+                model,
+                &model_scenario,
+                &plant_scenario,
+                file.path,
+                plant,
+                n,
+                &a.out,
+                a.plots,
+            )
+        }
         _ => {
             anyhow::bail!("iterate: give --record RECORD, or --simulate N with --plant PLANT.toml")
         }
@@ -72,29 +105,30 @@ pub fn iterate_cmd(model: &RigModel, a: IterateArgs) -> Result<()> {
 const AXES: [&str; 6] = ["ax", "ay", "az", "wx", "wy", "wz"];
 
 /// `--simulate N --plant PLANT.toml`.
-pub fn simulate_cmd(
+#[allow(clippy::too_many_arguments)]
+fn simulate_cmd(
     model: &RigModel,
-    file: ScenarioFile,
+    scenario: &Scenario,
+    plant: &Scenario,
+    scenario_path: &Path,
     plant_path: &Path,
     iterations: usize,
     out: &Path,
     plots: bool,
 ) -> Result<()> {
-    let scenario = file.load()?;
-    let plant = Scenario::load_with(file.path, &[plant_path.to_path_buf()])?;
     let mut run = RunDir::begin(out)?;
     let wall = std::time::Instant::now();
-    let s = iterate::simulate(model, &scenario, &plant, iterations).with_context(|| {
+    let s = iterate::simulate(model, scenario, plant, iterations).with_context(|| {
         format!(
             "{}: iterating on {}",
-            file.path.display(),
+            scenario_path.display(),
             plant_path.display()
         )
     })?;
     let law = scenario.iteration;
     println!(
         "drive iteration of {} on the plant {} (learning gain {}, band {}–{} Hz; {} runs, {:.1} s):",
-        file.path.display(),
+        scenario_path.display(),
         plant_path.display(),
         law.learning_gain,
         law.band_hz[0],
@@ -116,34 +150,40 @@ pub fn simulate_cmd(
         let figures = twin::output::plots::iteration_figures(&scenario.name, &s);
         super::write_figures(&mut run, &figures, std::io::stdout())?;
     }
-    let dir = run.finish(simulated_report(&scenario, plant_path, &s))?;
+    let dir = run.finish(simulated_report(scenario, plant_path, &s))?;
     println!("wrote {}", dir.display());
     Ok(())
 }
 
 /// `--record RECORD [--map MAP] [--drive DRIVE.csv]`.
-pub fn from_record_cmd(
+fn from_record_cmd(
     model: &RigModel,
-    file: ScenarioFile,
+    scenario: Scenario,
+    scenario_path: &Path,
     record_path: &Path,
     map: Option<&Path>,
     drive_path: Option<&Path>,
     out: &Path,
 ) -> Result<()> {
-    let scenario = file.load()?;
     let capture = match map {
         Some(m) => CaptureToml::load(m).map_err(anyhow::Error::msg)?,
         None => scenario.capture.clone().unwrap_or_default(),
     };
     let channels = record::load(record_path, &capture)?;
     let reference = profile::integrate(&scenario.profile, &model.geometry.home)
-        .with_context(|| file.path.display().to_string())?;
+        .with_context(|| scenario_path.display().to_string())?;
     let played = match drive_path {
         Some(p) => drive::read(p, &reference).map_err(anyhow::Error::msg)?,
         None => reference.clone(),
     };
     let mut run = RunDir::begin(out)?;
-    let context = || format!("{} against {}", record_path.display(), file.path.display());
+    let context = || {
+        format!(
+            "{} against {}",
+            record_path.display(),
+            scenario_path.display()
+        )
+    };
     let r = iterate::from_record(model, &scenario, &played, &channels).with_context(context)?;
     println!(
         "{}: the command's start at {:.4} s of the record; learning gain {}, band {}–{} Hz",
@@ -183,6 +223,7 @@ pub fn from_record_cmd(
         "error_rms": by_axis(&r.error_rms),
         "whole_record_error_rms": by_axis(&r.whole_record_error_rms),
         "predicted_error_rms": by_axis(&r.learned.predicted_error_rms),
+        "cut_s": r.learned.cut_s,
         "table": "table.csv",
         "next_drive": "drive.csv",
     });

@@ -21,5 +21,6 @@ mod run;
 
 pub use learning::{Band, FADE_IN_S, correction, margins, q_filter};
 pub use run::{
-    ENDS_S, FromRecord, IterateError, IterationRow, Learned, Simulated, from_record, simulate,
+    CUT_FADE_S, ENDS_S, FromRecord, IterateError, IterationRow, Learned, MAX_CUTS, Simulated,
+    from_record, simulate,
 };

@@ -10,7 +10,7 @@ use super::learning::{Band, correction, margins};
 use crate::identify::compare;
 use crate::model::RigModel;
 use crate::pipeline::profile::{self, Trajectory};
-use crate::pipeline::setpoints::SetpointTable;
+use crate::pipeline::setpoints::{self, SetpointTable};
 use crate::record::SensorChannels;
 use crate::scenario::Scenario;
 use crate::study::{self, Played, Row, StudyError};
@@ -184,6 +184,13 @@ fn ideal_at(played: &Played, times_s: &[f64]) -> Vec<[f64; 6]> {
         .collect()
 }
 
+/// How many times the learned change is cut where the next drive would break a limit
+/// before the iteration is refused with the limit it breaks.
+pub const MAX_CUTS: usize = 4;
+
+/// A cut fades the change out over this much drive time each side (s).
+pub const CUT_FADE_S: f64 = 0.1;
+
 /// What one run teaches the model.
 #[derive(Clone, Debug)]
 pub struct Learned {
@@ -191,6 +198,9 @@ pub struct Learned {
     pub drive: Trajectory,
     /// Its table, checked against every limit.
     pub table: SetpointTable,
+    /// How long the learned change was cut for, where it would have driven the rig past
+    /// a limit or made parts clash (s of the record; 0 where nothing was cut).
+    pub cut_s: f64,
     /// The error the model predicts for the next run, per axis (the comparison's
     /// window): this run's less what the change of drive changes in the model's reading.
     pub predicted_error_rms: [f64; 6],
@@ -226,16 +236,44 @@ fn learn(
         times_s,
         &error,
     );
+    // Where the changed drive would break a limit or make parts clash, the change is
+    // cut there (faded out over CUT_FADE_S each side), not played past the limit.
     let c = &scenario.controller;
-    let next = moved(
-        drive,
-        times_s,
-        &delta,
-        c.planning_interval_s() / c.actual_interval_s,
-    );
-    let next_table = study::safe_plan(model, scenario, &next)
-        .map_err(|error| IterateError::Unsafe { iteration, error })?
-        .setpoints;
+    let pace = c.planning_interval_s() / c.actual_interval_s;
+    let mut keep = vec![1.0; delta.len()];
+    let mut cuts = 0;
+    let (next, next_table) = loop {
+        let scaled: Vec<Vector6<f64>> = delta.iter().zip(&keep).map(|(d, k)| d * *k).collect();
+        let next = moved(drive, times_s, &scaled, pace);
+        let plan = setpoints::plan(model, &next, c.planning_interval_s());
+        let stretches: Vec<(f64, f64)> = plan
+            .violations
+            .iter()
+            .map(|v| (v.from_s, v.to_s))
+            .chain(plan.clashes.iter().map(|c| (c.from_s, c.to_s)))
+            .collect();
+        if stretches.is_empty() {
+            break (next, plan.setpoints);
+        }
+        if cuts == MAX_CUTS {
+            let error = study::safe_plan(model, scenario, &next)
+                .err()
+                .unwrap_or_else(|| StudyError::Unsafe("a limit".into()));
+            return Err(IterateError::Unsafe { iteration, error });
+        }
+        cuts += 1;
+        for (k, &t) in times_s.iter().enumerate() {
+            let tau = t * pace;
+            for &(from, to) in &stretches {
+                let outside = (from - tau).max(tau - to).max(0.0);
+                let w = (0.5 * std::f64::consts::PI * (outside / CUT_FADE_S).min(1.0))
+                    .sin()
+                    .powi(2);
+                keep[k] = f64::min(keep[k], w);
+            }
+        }
+    };
+    let cut_s = keep.iter().filter(|&&k| k < 1.0).count() as f64 * (times_s[1] - times_s[0]);
     let span = scenario.profile.duration_s;
     let before = study::play(model, scenario, drive, table, span, scenario.seed)?;
     let after = study::play(model, scenario, &next, &next_table, span, scenario.seed)?;
@@ -247,6 +285,7 @@ fn learn(
     Ok(Learned {
         drive: next,
         table: next_table,
+        cut_s,
         predicted_error_rms: rms_by_axis(&predicted, &zero, &within_ends(scenario, times_s)),
     })
 }

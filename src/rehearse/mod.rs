@@ -46,25 +46,22 @@ fn rig_time(params: &cueing::Params, start: f64, t: f64) -> f64 {
     (t - start) * params.time_scale
 }
 
-/// Cues `flight` onto `model` and plays it with `base`'s controller, sensor, simulation
-/// and `[cueing]`.
-pub fn run(
+/// The scenario a rehearsal of `flight` plays: `base` (its controller, sensor,
+/// simulation and `[cueing]`) with the cue of the flight as its profile; and the cue.
+pub fn cued_scenario(
     model: &RigModel,
-    flight: Flight,
+    flight: &Flight,
     base: &Scenario,
-    frames_per_s: f64,
-) -> Result<Rehearsal, String> {
+) -> Result<(Scenario, Cue), String> {
     let spec = base.sensor.as_ref().ok_or(
         "the base scenario has no [sensor] table; expected the sensor preset and its mounting",
     )?;
     let mount: Rotation3<f64> = spec.plate_from_sensor.rotation.to_rotation_matrix();
-    let params = &base.cueing;
-    let dt = base.profile.sample_interval_s;
     let cue = cueing::cue(
         model,
-        &flight,
-        params,
-        dt,
+        flight,
+        &base.cueing,
+        base.profile.sample_interval_s,
         base.controller.contour_interval_s,
         &mount,
     )?;
@@ -74,6 +71,21 @@ pub fn run(
         .map_or_else(|| "flight".into(), |s| s.to_string_lossy().into_owned());
     scenario.name = format!("rehearsal of {stem}");
     scenario.profile = cue.profile.clone();
+    Ok((scenario, cue))
+}
+
+/// Cues `flight` onto `model` and plays it with `base`'s controller, sensor, simulation
+/// and `[cueing]`.
+pub fn run(
+    model: &RigModel,
+    flight: Flight,
+    base: &Scenario,
+    frames_per_s: f64,
+) -> Result<Rehearsal, String> {
+    let (scenario, cue) = cued_scenario(model, &flight, base)?;
+    let spec = base.sensor.as_ref().ok_or("no [sensor]")?;
+    let mount: Rotation3<f64> = spec.plate_from_sensor.rotation.to_rotation_matrix();
+    let params = &base.cueing;
     let study = study::run(
         model,
         &scenario,
