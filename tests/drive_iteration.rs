@@ -123,7 +123,7 @@ fn iterate_writes_the_next_table_and_the_report() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["iterations"].as_array().unwrap().len(), 2);
-    assert_eq!(report["iteration"]["learning_gain"], 1.0);
+    assert_eq!(report["iteration"]["learning_gain"], 0.5);
     let table = std::fs::read_to_string(dir.join("table.csv")).unwrap();
     assert!(
         table.starts_with("time_s,leg1_prismatic_mm"),
@@ -134,7 +134,7 @@ fn iterate_writes_the_next_table_and_the_report() {
 }
 
 /// Within this factor of what the model predicted, the error of the next run on a rig
-/// the model did not write (measured on the MuJoCo rig: 1.01–1.27 of the prediction;
+/// the model did not write (measured on the MuJoCo rig: 1.02–1.23 of the prediction;
 /// the noise is drawn anew for the second run, as a rig's is).
 const PREDICTION_HOLDS: f64 = 1.35;
 
@@ -272,15 +272,11 @@ fn a_drive_file_that_is_not_the_scenarios_is_refused_naming_the_line() {
 }
 
 /// A rehearsal's cue iterated at the sensor (issue #29): the sample flight cued onto
-/// the rig as `twin rehearse` cues it, on the same unknown plant. The one axis whose
-/// motion error passes the sensor's own before (az) falls below it in one iteration,
-/// the learned change cut where it would drive leg 3 past its −125 mm limit (the cue
-/// runs that leg to the limit near 3.4 s). Not yet met, and
-/// reported (README, "Drive iteration"): ax and ay, below the sensor's own before, grow
-/// from iteration to iteration (also on a noiseless plant that is the model), so the
-/// cue is not yet played to the sensor's noise on every axis.
+/// the rig as `twin rehearse` cues it, on the same unknown plant. The cue drives leg 3
+/// to its −125 mm limit near 3.4 s, where the learned change is cut; the rig's motion
+/// still falls below the sensor's own on every axis within WITHIN_ITERATIONS and stays.
 #[test]
-fn a_rehearsals_cue_iterated_brings_its_worst_axis_below_the_sensor() {
+fn a_rehearsals_cue_is_played_at_the_sensor_within_three_iterations() {
     let model = common::sp100d();
     let base_path = common::repo_path("scenarios/rehearse.toml");
     let flight = twin::flight::Flight::load(
@@ -303,15 +299,13 @@ fn a_rehearsals_cue_iterated_brings_its_worst_axis_below_the_sensor() {
         )
         .unwrap(),
     );
-    let s = iterate::simulate(&model, &scenario, &plant, 1).unwrap();
-    let (before, after) = (&s.rows[0], &s.rows[1]);
-    const AZ: usize = 2;
-    assert!(
-        before.motion_error_rms[AZ] > before.sensor_own_rms[AZ],
-        "{before:?}"
-    );
-    assert!(
-        after.motion_error_rms[AZ] < after.sensor_own_rms[AZ],
-        "{after:?}"
-    );
+    let s = iterate::simulate(&model, &scenario, &plant, WITHIN_ITERATIONS).unwrap();
+    assert!(!s.rows[0].below_the_sensor(), "{:?}", s.rows[0]);
+    let at = s
+        .below_the_sensor_at
+        .expect("the cue's motion never fell below the sensor");
+    assert!(at <= WITHIN_ITERATIONS, "{:?}", s.rows);
+    for r in &s.rows[at..] {
+        assert!(r.below_the_sensor(), "{r:?}");
+    }
 }

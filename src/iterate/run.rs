@@ -4,6 +4,8 @@
 //! drive's table planned and checked against every limit, and again; per iteration the
 //! error per axis, the part of it the rig's motion makes and the part the sensor makes.
 
+use std::f64::consts::PI;
+
 use nalgebra::Vector6;
 
 use super::learning::{Band, correction, margins};
@@ -108,9 +110,19 @@ fn rms_by_axis(a: &[[f64; 6]], b: &[[f64; 6]], within: &[bool]) -> [f64; 6] {
     })
 }
 
-/// The drive moved by `delta` (at the record's real times `times_s`, uniform): each
-/// sample of the drive, at drive time τ, played by the card at τ / `pace`.
-fn moved(drive: &Trajectory, times_s: &[f64], delta: &[Vector6<f64>], pace: f64) -> Trajectory {
+/// The next drive: the command `reference` plus, at each sample (drive time τ, played
+/// by the card at τ / `pace`), `keep`(τ) times the change so far (`drive` − reference)
+/// and `delta` (at the record's real times `times_s`, uniform). Where `keep` cuts the
+/// change (near a limit), the drive goes back toward the command, which keeps every
+/// limit, and what the cut holds back cannot pile up from one iteration to the next.
+fn moved(
+    reference: &Trajectory,
+    drive: &Trajectory,
+    times_s: &[f64],
+    delta: &[Vector6<f64>],
+    pace: f64,
+    keep: &dyn Fn(f64) -> f64,
+) -> Trajectory {
     let dt = times_s[1] - times_s[0];
     let at = |tau: f64| -> Vector6<f64> {
         // Zero before the record (the change fades in from zero), held after it.
@@ -122,12 +134,22 @@ fn moved(drive: &Trajectory, times_s: &[f64], delta: &[Vector6<f64>], pace: f64)
         let f = x - k as f64;
         delta[k] * (1.0 - f) + delta[k + 1] * f
     };
-    let h = drive.sample_interval_s;
-    let mut next = drive.clone();
-    for s in &mut next.samples {
-        let tau = s.time_s;
-        s.pose = s.pose.offset_by(&at(tau));
-        s.velocity += (at(tau + h) - at(tau - h)) / (2.0 * h);
+    let n = reference.samples.len();
+    let change: Vec<Vector6<f64>> = (0..n)
+        .map(|i| {
+            let tau = reference.samples[i].time_s;
+            let so_far = drive.samples[i].pose.to_vector() - reference.samples[i].pose.to_vector();
+            (so_far + at(tau)) * keep(tau)
+        })
+        .collect();
+    let h = reference.sample_interval_s;
+    let mut next = reference.clone();
+    for (i, s) in next.samples.iter_mut().enumerate() {
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+        s.pose = s.pose.offset_by(&change[i]);
+        if b > a {
+            s.velocity += (change[b] - change[a]) / ((b - a) as f64 * h);
+        }
     }
     next
 }
@@ -189,7 +211,7 @@ fn ideal_at(played: &Played, times_s: &[f64]) -> Vec<[f64; 6]> {
 pub const MAX_CUTS: usize = 4;
 
 /// A cut fades the change out over this much drive time each side (s).
-pub const CUT_FADE_S: f64 = 0.1;
+pub const CUT_FADE_S: f64 = 0.3;
 
 /// What one run teaches the model.
 #[derive(Clone, Debug)]
@@ -240,19 +262,26 @@ fn learn(
     // cut there (faded out over CUT_FADE_S each side), not played past the limit.
     let c = &scenario.controller;
     let pace = c.planning_interval_s() / c.actual_interval_s;
-    let mut keep = vec![1.0; delta.len()];
+    let mut stretches: Vec<(f64, f64)> = Vec::new();
+    let keep = |stretches: &[(f64, f64)], tau: f64| {
+        stretches.iter().fold(1.0, |k: f64, &(from, to)| {
+            let outside = (from - tau).max(tau - to).max(0.0);
+            k.min((0.5 * PI * (outside / CUT_FADE_S).min(1.0)).sin().powi(2))
+        })
+    };
     let mut cuts = 0;
     let (next, next_table) = loop {
-        let scaled: Vec<Vector6<f64>> = delta.iter().zip(&keep).map(|(d, k)| d * *k).collect();
-        let next = moved(drive, times_s, &scaled, pace);
+        let next = moved(reference, drive, times_s, &delta, pace, &|tau| {
+            keep(&stretches, tau)
+        });
         let plan = setpoints::plan(model, &next, c.planning_interval_s());
-        let stretches: Vec<(f64, f64)> = plan
+        let found: Vec<(f64, f64)> = plan
             .violations
             .iter()
             .map(|v| (v.from_s, v.to_s))
             .chain(plan.clashes.iter().map(|c| (c.from_s, c.to_s)))
             .collect();
-        if stretches.is_empty() {
+        if found.is_empty() {
             break (next, plan.setpoints);
         }
         if cuts == MAX_CUTS {
@@ -262,18 +291,13 @@ fn learn(
             return Err(IterateError::Unsafe { iteration, error });
         }
         cuts += 1;
-        for (k, &t) in times_s.iter().enumerate() {
-            let tau = t * pace;
-            for &(from, to) in &stretches {
-                let outside = (from - tau).max(tau - to).max(0.0);
-                let w = (0.5 * std::f64::consts::PI * (outside / CUT_FADE_S).min(1.0))
-                    .sin()
-                    .powi(2);
-                keep[k] = f64::min(keep[k], w);
-            }
-        }
+        stretches.extend(found);
     };
-    let cut_s = keep.iter().filter(|&&k| k < 1.0).count() as f64 * (times_s[1] - times_s[0]);
+    let cut_s = times_s
+        .iter()
+        .filter(|&&t| keep(&stretches, t * pace) < 1.0)
+        .count() as f64
+        * (times_s[1] - times_s[0]);
     let span = scenario.profile.duration_s;
     let before = study::play(model, scenario, drive, table, span, scenario.seed)?;
     let after = study::play(model, scenario, &next, &next_table, span, scenario.seed)?;
