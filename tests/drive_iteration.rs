@@ -309,3 +309,86 @@ fn a_rehearsals_cue_is_played_at_the_sensor_within_three_iterations() {
         assert!(r.below_the_sensor(), "{r:?}");
     }
 }
+
+/// A MuJoCo record's error split as only a simulation can: the rig's motion's share
+/// (its ideal reading, `make_foreign.py --ideal`: the sensor's pole alone at its place
+/// and turn, against the expectation) and the sensor's own (the record against the
+/// ideal), RMS per axis over the command's time without its first and last ENDS_S, the
+/// DAQ's start taken from the rig's truth.
+fn mujoco_split(record: &str, ideal: &str) -> ([f64; 6], [f64; 6]) {
+    let read = |file: &str| -> Vec<[f64; 7]> {
+        std::fs::read_to_string(common::repo_path(file))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+                std::array::from_fn(|c| v[c])
+            })
+            .collect()
+    };
+    let (rec, ideal) = (read(record), read(ideal));
+    let truth: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(common::repo_path(
+            "tests/reference/mujoco/foreign_mixed6_truth.json",
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let start = truth["parameters"]["command_start_in_record_s"]
+        .as_f64()
+        .unwrap();
+    let scenario = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
+    let home = common::sp100d().geometry.home;
+    let expected = twin::study::expected_record(&scenario, &home).unwrap();
+    let spec = scenario.sensor.as_ref().unwrap();
+    let per_unit = |c: usize| {
+        if c < 3 {
+            spec.accel.sensitivity_v
+        } else {
+            spec.gyro.sensitivity_v
+        }
+    };
+    let end = scenario.profile.duration_s;
+    let dt = expected[1].0 - expected[0].0;
+    let (mut motion, mut own, mut n) = ([0.0; 6], [0.0; 6], 0.0);
+    for (r, i) in rec.iter().zip(&ideal) {
+        let t = r[0] - start;
+        if t < iterate::ENDS_S || t > end - iterate::ENDS_S {
+            continue;
+        }
+        let k = ((t / dt).floor() as usize).min(expected.len() - 2);
+        let f = t / dt - k as f64;
+        for c in 0..6 {
+            let want = expected[k].2[c] * (1.0 - f) + expected[k + 1].2[c] * f;
+            motion[c] += ((i[c + 1] - want) / per_unit(c)).powi(2);
+            own[c] += ((r[c + 1] - i[c + 1]) / per_unit(c)).powi(2);
+        }
+        n += 1.0;
+    }
+    (motion.map(|m| (m / n).sqrt()), own.map(|o| (o / n).sqrt()))
+}
+
+/// On the MuJoCo rig: before, its motion's share is above its sensor's own on every
+/// axis but az (whose own holds a 12 mg bias); after one iteration of the twin's table
+/// it is below on every axis (measured 2026-12-22: ax 0.096 → 0.041 against 0.070 m/s²,
+/// wz 0.022 → 0.0102 against 0.0104 rad/s; two more iterations by
+/// `iterate_mujoco.sh` keep it below).
+#[test]
+fn on_the_independent_rig_one_iteration_brings_the_motion_below_the_sensor() {
+    let (motion0, own0) = mujoco_split(
+        "tests/reference/mujoco/foreign_mixed6_1khz.csv",
+        "tests/reference/mujoco/foreign_mixed6_1khz_ideal.csv",
+    );
+    let (motion1, own1) = mujoco_split(
+        "tests/reference/mujoco/foreign_mixed6_1khz_iterated.csv",
+        "tests/reference/mujoco/foreign_mixed6_1khz_iterated_ideal.csv",
+    );
+    println!("before: motion {motion0:?}, own {own0:?}\nafter: motion {motion1:?}, own {own1:?}");
+    for c in [0, 1, 3, 4, 5] {
+        assert!(motion0[c] > own0[c], "axis {c}: {motion0:?} {own0:?}");
+    }
+    for c in 0..6 {
+        assert!(motion1[c] < own1[c], "axis {c}: {motion1:?} {own1:?}");
+    }
+}

@@ -19,6 +19,8 @@ channels: `Time (s),AR10 Ax (V),...`.
                                                                # foreign_mixed6_1khz_seed26.csv
     python3 tests/reference/mujoco/make_foreign.py --setpoints TABLE.csv --name STEM --seed N
         # the same rig playing another table (twin iterate's table.csv): STEM.csv
+    ... --ideal   # also STEM_ideal.csv: the reading without the sensor's own error (its
+                  # pole alone, at its place and turn), to split a record's error
 """
 
 import json
@@ -120,6 +122,7 @@ def main():
     w = signal[:, 3:] @ turn
     rng = np.random.default_rng(SEED)
     out = np.empty((n, 6))
+    ideal = np.empty((n, 6))  # the sensor's pole alone, at its place and turn: `--ideal`
     for k, (x, cross, scale, bias, density, per_unit) in enumerate(
         [
             (f, ACCEL_CROSS, [t[f"accel_scale_{a}_percent"] for a in "xyz"],
@@ -130,6 +133,7 @@ def main():
     ):
         m = np.eye(3) + np.diag(np.array(scale) / 100.0) + cross
         sensed = x @ m.T + np.array(bias)
+        ideal[:, 3 * k: 3 * k + 3] = ZERO_V + per_unit * x
         rho = math.exp(-2 * math.pi * cards.BANDWIDTH_HZ / DAQ_HZ)
         spread = density * math.sqrt(math.pi * cards.BANDWIDTH_HZ / 2)
         noise = np.empty((n, 3))
@@ -160,6 +164,11 @@ def main():
         "samples": n,
         "parameters": t,
     }
+    if "--ideal" in sys.argv:  # beside it, what the sensor would read without its own error
+        with open(out_dir / name.replace(".csv", "_ideal.csv"), "w") as fh:
+            fh.write("Time (s),AR10 Ax (V),AR10 Ay (V),AR10 Az (V),AR10 Wx (V),AR10 Wy (V),AR10 Wz (V)\n")
+            for i in range(n):
+                fh.write(f"{times[i]:.6f}," + ",".join(f"{v:.9f}" for v in ideal[i]) + "\n")
     if QUIET or "--name" in sys.argv:
         return
     truth_name = f"foreign_{case}_truth.json" if case else (
