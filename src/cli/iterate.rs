@@ -8,10 +8,12 @@ use serde_json::{Value, json};
 use super::ScenarioFile;
 use twin::iterate::{self, Band, IterationRow, Simulated, drive};
 use twin::model::RigModel;
+use twin::output::report::per_axis;
 use twin::output::run_dir::RunDir;
 use twin::pipeline::profile;
 use twin::record::{self, CaptureToml};
 use twin::scenario::Scenario;
+use twin::study::AXES;
 
 /// `twin iterate`'s arguments.
 #[derive(clap::Args)]
@@ -101,8 +103,6 @@ pub fn iterate_cmd(model: &RigModel, a: IterateArgs) -> Result<()> {
         }
     }
 }
-
-const AXES: [&str; 6] = ["ax", "ay", "az", "wx", "wy", "wz"];
 
 /// `--simulate N --plant PLANT.toml`.
 #[allow(clippy::too_many_arguments)]
@@ -220,9 +220,9 @@ fn from_record_cmd(
         "command_start_in_record_s": r.command_start_in_record_s,
         "iteration": law_json(&scenario),
         "margins": margins_json(&r.margins),
-        "error_rms": by_axis(&r.error_rms),
-        "whole_record_error_rms": by_axis(&r.whole_record_error_rms),
-        "predicted_error_rms": by_axis(&r.learned.predicted_error_rms),
+        "error_rms": per_axis(&r.error_rms),
+        "whole_record_error_rms": per_axis(&r.whole_record_error_rms),
+        "predicted_error_rms": per_axis(&r.learned.predicted_error_rms),
         "cut_s": r.learned.cut_s,
         "table": "table.csv",
         "next_drive": "drive.csv",
@@ -274,15 +274,6 @@ fn print_rows(rows: &[IterationRow]) {
     }
 }
 
-fn by_axis(values: &[f64; 6]) -> Value {
-    Value::Object(
-        AXES.iter()
-            .zip(values)
-            .map(|(a, v)| (a.to_string(), json!(v)))
-            .collect(),
-    )
-}
-
 fn law_json(scenario: &Scenario) -> Value {
     json!({
         "learning_gain": scenario.iteration.learning_gain,
@@ -306,11 +297,11 @@ fn simulated_report(scenario: &Scenario, plant: &Path, s: &Simulated) -> Value {
         "margins": margins_json(&s.margins),
         "iterations": s.rows.iter().map(|r| json!({
             "iteration": r.iteration,
-            "error_rms": by_axis(&r.error_rms),
-            "whole_record_error_rms": by_axis(&r.whole_record_error_rms),
-            "motion_error_rms": by_axis(&r.motion_error_rms),
-            "sensor_own_rms": by_axis(&r.sensor_own_rms),
-            "predicted_error_rms": r.predicted_error_rms.as_ref().map(by_axis),
+            "error_rms": per_axis(&r.error_rms),
+            "whole_record_error_rms": per_axis(&r.whole_record_error_rms),
+            "motion_error_rms": per_axis(&r.motion_error_rms),
+            "sensor_own_rms": per_axis(&r.sensor_own_rms),
+            "predicted_error_rms": r.predicted_error_rms.as_ref().map(per_axis),
         })).collect::<Vec<_>>(),
         "below_the_sensor_at": s.below_the_sensor_at,
         "table": "table.csv",

@@ -91,14 +91,9 @@ pub fn read(path: &Path, reference: &Trajectory) -> Result<Trajectory, String> {
                 v[0], sample.time_s
             ));
         }
-        poses.push(Vector6::new(
-            v[1] * 1e-3,
-            v[2] * 1e-3,
-            v[3] * 1e-3,
-            v[4].to_radians(),
-            v[5].to_radians(),
-            v[6].to_radians(),
-        ));
+        poses.push(Pose::change_from_mm_deg([
+            v[1], v[2], v[3], v[4], v[5], v[6],
+        ]));
     }
     if poses.len() != reference.samples.len() {
         return Err(format!(

@@ -58,7 +58,8 @@ pub fn expected_daq_csv(rows: &[crate::study::ExpectedSample]) -> String {
     out
 }
 
-fn per_axis(values: &[f64; 6]) -> Value {
+/// Six values as a JSON object keyed by axis (`ax` … `wz`).
+pub fn per_axis(values: &[f64; 6]) -> Value {
     Value::Object(
         AXES.iter()
             .zip(values)
