@@ -223,27 +223,30 @@ pub struct Learned {
     /// How long the learned change was cut for, where it would have driven the rig past
     /// a limit or made parts clash (s of the record; 0 where nothing was cut).
     pub cut_s: f64,
+    /// The model playing the next drive (the prediction's base for the run after it).
+    pub played: Played,
     /// The error the model predicts for the next run, per axis (the comparison's
     /// window): this run's less what the change of drive changes in the model's reading.
     pub predicted_error_rms: [f64; 6],
 }
 
-/// The next drive from a run of `drive` (its table `table`) whose record at the
-/// command's times `times_s` (uniform) reads `recorded`; the model is `scenario`.
-/// `iteration` names the next drive in a refusal.
+/// The next drive from a run of `drive` whose record at the command's times `times_s`
+/// (uniform) reads `recorded` against `expected`; the model is `scenario`, and `before`
+/// the model playing `drive` (from the run before, not played again). `iteration` names
+/// the next drive in a refusal.
 #[allow(clippy::too_many_arguments)]
 fn learn(
     model: &RigModel,
     scenario: &Scenario,
     reference: &Trajectory,
     drive: &Trajectory,
-    table: &SetpointTable,
     times_s: &[f64],
     recorded: &[[f64; 6]],
+    expected: &[[f64; 6]],
+    before: &Played,
     iteration: usize,
 ) -> Result<Learned, IterateError> {
     let spec = scenario.sensor.as_ref().ok_or(StudyError::NoSensor)?;
-    let expected = study::expectation(scenario, reference, times_s)?;
     let error: Vec<[f64; 6]> = expected
         .iter()
         .zip(recorded)
@@ -299,9 +302,8 @@ fn learn(
         .count() as f64
         * (times_s[1] - times_s[0]);
     let span = scenario.profile.duration_s;
-    let before = study::play(model, scenario, drive, table, span, scenario.seed)?;
-    let after = study::play(model, scenario, &next, &next_table, span, scenario.seed)?;
-    let (before, after) = (ideal_at(&before, times_s), ideal_at(&after, times_s));
+    let played = study::play(model, scenario, &next, &next_table, span, scenario.seed)?;
+    let (before, after) = (ideal_at(before, times_s), ideal_at(&played, times_s));
     let predicted: Vec<[f64; 6]> = (0..times_s.len())
         .map(|k| std::array::from_fn(|ch| error[k][ch] - (after[k][ch] - before[k][ch])))
         .collect();
@@ -311,6 +313,7 @@ fn learn(
         table: next_table,
         cut_s,
         predicted_error_rms: rms_by_axis(&predicted, &zero, &within_ends(scenario, times_s)),
+        played,
     })
 }
 
@@ -329,11 +332,12 @@ pub fn simulate(
     let bands = checked_margins(model, scenario, &reference, &plant.simulation.gains)?;
     let mut drive = reference.clone();
     let mut table = study::safe_plan(model, scenario, &drive)?.setpoints;
+    let span = scenario.profile.duration_s;
+    let mut model_run = study::play(model, scenario, &drive, &table, span, scenario.seed)?;
     let mut predicted = None;
     let mut rows = Vec::new();
     // The record over the command's duration, on the command's time, as the thesis
     // compares (the expectation holds the command's last value after it).
-    let span = scenario.profile.duration_s;
     loop {
         let k = rows.len();
         let Played {
@@ -366,12 +370,14 @@ pub fn simulate(
             scenario,
             &reference,
             &drive,
-            &table,
             &times_s,
             &recorded,
+            &expected,
+            &model_run,
             k + 1,
         )?;
         (drive, table, predicted) = (l.drive, l.table, Some(l.predicted_error_rms));
+        model_run = l.played;
     }
 }
 
@@ -444,7 +450,15 @@ pub fn from_record(
     let (times_s, recorded) = (&times[..], &recorded[..]);
     let expected = study::expectation(scenario, &reference, times_s)?;
     let learned = learn(
-        model, scenario, &reference, drive, &table, times_s, recorded, 1,
+        model,
+        scenario,
+        &reference,
+        drive,
+        times_s,
+        recorded,
+        &expected,
+        &prediction,
+        1,
     )?;
     Ok(FromRecord {
         command_start_in_record_s: offset_s,
