@@ -142,7 +142,8 @@ fn report(dir: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
 }
 
-fn iterate_record(record: &str, drive: Option<&str>, dir: &std::path::Path) -> serde_json::Value {
+/// `twin iterate scenarios/mixed6.toml --record RECORD --out DIR`, with `extra` options.
+fn iterate_record(record: &str, extra: &[&str], dir: &std::path::Path) -> serde_json::Value {
     let mut args = vec![
         "iterate",
         "scenarios/mixed6.toml",
@@ -151,9 +152,7 @@ fn iterate_record(record: &str, drive: Option<&str>, dir: &std::path::Path) -> s
         "--out",
         dir.to_str().unwrap(),
     ];
-    if let Some(d) = drive {
-        args.extend(["--drive", d]);
-    }
+    args.extend(extra);
     let out = common::twin(&args);
     assert!(
         out.status.success(),
@@ -193,7 +192,7 @@ fn on_the_independent_rig_the_next_table_lowers_the_error_as_predicted() {
     let first = base.join("first");
     let r1 = iterate_record(
         "tests/reference/mujoco/foreign_mixed6_1khz.csv",
-        None,
+        &[],
         &first,
     );
     // The committed table and drive are what the twin writes today (MuJoCo's record of
@@ -209,7 +208,7 @@ fn on_the_independent_rig_the_next_table_lowers_the_error_as_predicted() {
     let second = base.join("second");
     let r2 = iterate_record(
         "tests/reference/mujoco/foreign_mixed6_1khz_iterated.csv",
-        Some("tests/reference/mujoco/iterated_drive.csv"),
+        &["--drive", "tests/reference/mujoco/iterated_drive.csv"],
         &second,
     );
     for axis in ["ax", "ay", "az", "wx", "wy", "wz"] {
@@ -314,8 +313,9 @@ fn a_rehearsals_cue_is_played_at_the_sensor_within_three_iterations() {
 /// (its ideal reading, `make_foreign.py --ideal`: the sensor's pole alone at its place
 /// and turn, against the expectation) and the sensor's own (the record against the
 /// ideal), RMS per axis over the command's time without its first and last ENDS_S, the
-/// DAQ's start taken from the rig's truth.
-fn mujoco_split(record: &str, ideal: &str) -> ([f64; 6], [f64; 6]) {
+/// DAQ's start taken from the rig's truth; the expectation `scenario`'s (its sensor's
+/// mount).
+fn mujoco_split(scenario: &Scenario, record: &str, ideal: &str) -> ([f64; 6], [f64; 6]) {
     let read = |file: &str| -> Vec<[f64; 7]> {
         std::fs::read_to_string(common::repo_path(file))
             .unwrap()
@@ -328,19 +328,9 @@ fn mujoco_split(record: &str, ideal: &str) -> ([f64; 6], [f64; 6]) {
             .collect()
     };
     let (rec, ideal) = (read(record), read(ideal));
-    let truth: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(common::repo_path(
-            "tests/reference/mujoco/foreign_mixed6_truth.json",
-        ))
-        .unwrap(),
-    )
-    .unwrap();
-    let start = truth["parameters"]["command_start_in_record_s"]
-        .as_f64()
-        .unwrap();
-    let scenario = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
+    let start = mujoco_truth("command_start_in_record_s");
     let home = common::sp100d().geometry.home;
-    let expected = twin::study::expected_record(&scenario, &home).unwrap();
+    let expected = twin::study::expected_record(scenario, &home).unwrap();
     let spec = scenario.sensor.as_ref().unwrap();
     let per_unit = |c: usize| {
         if c < 3 {
@@ -369,6 +359,22 @@ fn mujoco_split(record: &str, ideal: &str) -> ([f64; 6], [f64; 6]) {
     (motion.map(|m| (m / n).sqrt()), own.map(|o| (o / n).sqrt()))
 }
 
+/// A secret of the MuJoCo rig (foreign_mixed6_truth.json), in its display units.
+fn mujoco_truth(key: &str) -> f64 {
+    let truth: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(common::repo_path(
+            "tests/reference/mujoco/foreign_mixed6_truth.json",
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    truth["parameters"][key].as_f64().unwrap()
+}
+
+fn mixed6() -> Scenario {
+    Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap()
+}
+
 /// On the MuJoCo rig: before, its motion's share is above its sensor's own on every
 /// axis but az (whose own holds a 12 mg bias); after one iteration of the twin's table
 /// it is below on every axis (measured 2026-12-22: ax 0.096 → 0.041 against 0.070 m/s²,
@@ -377,10 +383,12 @@ fn mujoco_split(record: &str, ideal: &str) -> ([f64; 6], [f64; 6]) {
 #[test]
 fn on_the_independent_rig_one_iteration_brings_the_motion_below_the_sensor() {
     let (motion0, own0) = mujoco_split(
+        &mixed6(),
         "tests/reference/mujoco/foreign_mixed6_1khz.csv",
         "tests/reference/mujoco/foreign_mixed6_1khz_ideal.csv",
     );
     let (motion1, own1) = mujoco_split(
+        &mixed6(),
         "tests/reference/mujoco/foreign_mixed6_1khz_iterated.csv",
         "tests/reference/mujoco/foreign_mixed6_1khz_iterated_ideal.csv",
     );
@@ -391,4 +399,89 @@ fn on_the_independent_rig_one_iteration_brings_the_motion_below_the_sensor() {
     for c in 0..6 {
         assert!(motion1[c] < own1[c], "axis {c}: {motion1:?} {own1:?}");
     }
+}
+
+/// How much each encoder's error (about its mean, `report.json`'s `joints`) must fall in
+/// one iteration learned from the encoder log, at the default learning gain 0.5, which
+/// halves what is in Q's band (measured 2026-12-22: 1.79–1.90× on every joint).
+const ENCODER_FALL: f64 = 1.7;
+
+/// How far the encoders' error after may pass the model's prediction of it (measured
+/// 2026-12-22: 1.02–1.04×).
+const ENCODER_PREDICTION_HOLDS: f64 = 1.1;
+
+/// With the card's encoder log (`--map foreign_encoders_map.toml`: make_foreign.py
+/// --encoders, the MuJoCo rig's actuated joints in whole counts of 0.5 µm and 0.001°),
+/// `twin iterate` learns the plate's motion from the joints it logs, against the
+/// set-point trajectory the scenario wants: the committed table is what the twin writes
+/// today, and MuJoCo's run of it brings every joint closer to the command by
+/// ENCODER_FALL, as the model predicted, and the motion at the sensor's true
+/// place and turn below the sensor's own on every axis, and below what the sensor's
+/// channels alone reach on every axis (the sensor learned from bends the plate's motion
+/// to what the sensor, mounted where the model does not know, reads).
+#[test]
+fn with_the_encoder_log_the_joints_follow_the_command_and_the_sensor_sees_it() {
+    let base = std::env::temp_dir().join(format!("twin-iterate-encoders-{}", std::process::id()));
+    let map = ["--map", "tests/reference/mujoco/foreign_encoders_map.toml"];
+    let first = base.join("first");
+    let r1 = iterate_record(
+        "tests/reference/mujoco/foreign_mixed6_1khz_encoders.csv",
+        &map,
+        &first,
+    );
+    assert_same_numbers(
+        &first.join("table.csv"),
+        "tests/reference/mujoco/encoders_iterated_table.csv",
+    );
+    let second = base.join("second");
+    let drive = [
+        "--drive",
+        "tests/reference/mujoco/encoders_iterated_drive.csv",
+    ];
+    let r2 = iterate_record(
+        "tests/reference/mujoco/foreign_mixed6_1khz_encoders_iterated.csv",
+        &[&map[..], &drive[..]].concat(),
+        &second,
+    );
+    let rows: Vec<_> = twin::record::JOINTS
+        .iter()
+        .map(|&joint| {
+            let at = |r: &serde_json::Value, key: &str| r["joints"][joint][key].as_f64().unwrap();
+            let row = (joint, at(&r1, "error_rms"), at(&r2, "error_rms"), at(&r1, "predicted_error_rms"));
+            println!("{joint}: {:.4} → {:.4} (predicted {:.4})", row.1, row.2, row.3);
+            row
+        })
+        .collect();
+    for (joint, before, after, predicted) in rows {
+        assert!(
+            after * ENCODER_FALL <= before && after <= ENCODER_PREDICTION_HOLDS * predicted,
+            "{joint}: {before} before, {after} after, {predicted} predicted"
+        );
+    }
+    let mut true_mount = mixed6();
+    let sensor = true_mount.sensor.as_mut().unwrap();
+    sensor.plate_from_sensor = nalgebra::Isometry3::new(
+        nalgebra::Vector3::from_fn(|i, _| {
+            mujoco_truth(&format!("sensor_position_{}_mm", ["x", "y", "z"][i])) * 1e-3
+        }),
+        nalgebra::Vector3::z() * mujoco_truth("sensor_rotation_z_deg").to_radians(),
+    );
+    let (motion, own) = mujoco_split(
+        &true_mount,
+        "tests/reference/mujoco/foreign_mixed6_1khz_encoders_iterated.csv",
+        "tests/reference/mujoco/foreign_mixed6_1khz_encoders_iterated_ideal.csv",
+    );
+    let (sensor_only, _) = mujoco_split(
+        &true_mount,
+        "tests/reference/mujoco/foreign_mixed6_1khz_iterated.csv",
+        "tests/reference/mujoco/foreign_mixed6_1khz_iterated_ideal.csv",
+    );
+    println!("encoders: motion {motion:?}, own {own:?}\nsensor alone: motion {sensor_only:?}");
+    for c in 0..6 {
+        assert!(
+            motion[c] < own[c] && motion[c] < sensor_only[c],
+            "axis {c}: {motion:?} {own:?} {sensor_only:?}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&base);
 }

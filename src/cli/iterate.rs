@@ -211,6 +211,15 @@ fn from_record_cmd(
         }
         println!();
     }
+    for j in &r.learned.joints {
+        let (name, scale, unit) = joint_units(j.joint);
+        println!(
+            "{name:<15} encoder vs set-point: mean {:>8.4} {unit}, RMS about it {:>7.4} {unit}, predicted {:.4} {unit}",
+            j.error_mean * scale,
+            j.error_rms * scale,
+            j.predicted_error_rms * scale
+        );
+    }
     write_table(&mut run, &r.learned.table, &r.learned.drive)?;
     let report = json!({
         "command": "iterate",
@@ -223,6 +232,15 @@ fn from_record_cmd(
         "error_rms": per_axis(&r.error_rms),
         "whole_record_error_rms": per_axis(&r.whole_record_error_rms),
         "predicted_error_rms": per_axis(&r.learned.predicted_error_rms),
+        "joints": r.learned.joints.iter().map(|j| {
+            let (name, scale, unit) = joint_units(j.joint);
+            (name.to_string(), json!({
+                "units": unit,
+                "error_mean": j.error_mean * scale,
+                "error_rms": j.error_rms * scale,
+                "predicted_error_rms": j.predicted_error_rms * scale,
+            }))
+        }).collect::<serde_json::Map<_, _>>(),
         "cut_s": r.learned.cut_s,
         "table": "table.csv",
         "next_drive": "drive.csv",
@@ -233,6 +251,17 @@ fn from_record_cmd(
         dir.display()
     );
     Ok(())
+}
+
+/// A joint's name, and its SI value's scale to the units it is shown in (as the card
+/// logs it: mm for the legs, degrees for the active joints).
+fn joint_units(joint: usize) -> (&'static str, f64, &'static str) {
+    let name = twin::record::JOINTS[joint];
+    if joint < 3 {
+        (name, 1e3, "mm")
+    } else {
+        (name, 180.0 / std::f64::consts::PI, "deg")
+    }
 }
 
 fn write_table(

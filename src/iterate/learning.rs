@@ -13,6 +13,12 @@
 //! - the servos': the plate follows its set-point as X = G(jω) X_sp
 //!   ([`servo_response`], at the start pose), so the set-point moves by G⁻¹ δX.
 //!
+//! Where the record also logs the card's encoders ([`JointError`]), the plate's change
+//! is the one that moves each logged joint by its error (δq = J δX, eqs. 2.9, 2.10,
+//! the sensor's δq replaced on those joints): an encoder counts the joint to a fraction
+//! of a micrometre where the accelerometer's noise, integrated twice, is tenths of a
+//! millimetre at 1 Hz.
+//!
 //! Every frequency operation is zero-phase on the record padded with zeros to twice its
 //! length (rustfft), and carries Q: 1 over `band_hz`, a raised-cosine taper to zero over
 //! half an octave each side.
@@ -22,6 +28,7 @@ use std::f64::consts::PI;
 use nalgebra::{Complex, DMatrix, Matrix3, Matrix6, Rotation3, Vector3, Vector6};
 use rustfft::FftPlanner;
 
+use crate::model::kinematics;
 use crate::model::{Pose, RigModel};
 use crate::pipeline::card::ServoGains;
 use crate::pipeline::feedforward::servo_response;
@@ -127,11 +134,23 @@ fn euler_rate_matrix(pose: &Pose) -> Matrix3<f64> {
     Matrix3::from_columns(&[rz * ry * Vector3::x(), rz * Vector3::y(), Vector3::z()])
 }
 
+/// One joint's error in a run's record: the set-point trajectory the scenario wants
+/// less the card's encoder (m or rad), at each of the record's samples.
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointError {
+    /// The joint's index in [`JOINTS`](crate::record::JOINTS).
+    pub joint: usize,
+    /// Per sample (m or rad).
+    pub error: Vec<f64>,
+}
+
 /// The change of the drive, as a pose change [δP δα δβ δγ] (m, rad) at each of the
 /// record's samples (uniform at `dt` from `times_s[0]`, real time from the card's
 /// start), that the model says turns the run's reading into the expected one:
 /// `error` = expected − recorded (m/s², rad/s, sensor axes). `gains` are the model's
-/// servos; `reference` the command the sensor's inverse is linearised along.
+/// servos; `reference` the command the sensor's inverse is linearised along; `joints`
+/// the encoders' errors where the record logs them (none: the sensor's alone).
+#[allow(clippy::too_many_arguments)]
 pub fn correction(
     model: &RigModel,
     spec: &ImuSpec,
@@ -140,6 +159,7 @@ pub fn correction(
     law: &Iteration,
     times_s: &[f64],
     error: &[[f64; 6]],
+    joints: &[JointError],
 ) -> Vec<Vector6<f64>> {
     let n = error.len();
     let dt = if n > 1 { times_s[1] - times_s[0] } else { 1.0 };
@@ -157,15 +177,16 @@ pub fn correction(
     // drive can follow, and the end, where the record stops).
     let last = times_s.last().copied().unwrap_or(0.0);
     let ends = |t: f64| fade(t - times_s[0]) * fade(last - t);
+    let prepared = |x: &mut dyn Iterator<Item = f64>| -> Vec<f64> {
+        let x: Vec<f64> = x.collect();
+        let mean = x.iter().sum::<f64>() / n.max(1) as f64;
+        x.iter()
+            .zip(times_s)
+            .map(|(v, &t)| (v - mean) * ends(t))
+            .collect()
+    };
     let columns: Vec<Vec<f64>> = (0..6)
-        .map(|c| {
-            let mean = error.iter().map(|e| e[c]).sum::<f64>() / n.max(1) as f64;
-            error
-                .iter()
-                .zip(times_s)
-                .map(|(e, &t)| (e[c] - mean) * ends(t))
-                .collect()
-        })
+        .map(|c| prepared(&mut error.iter().map(|e| e[c])))
         .collect();
     let world = |first: usize| -> Vec<Vec<f64>> {
         let v: Vec<Vector3<f64>> = (0..n)
@@ -206,6 +227,27 @@ pub fn correction(
                     euler.y,
                     euler.z,
                 )
+            })
+            .collect();
+        (0..6).map(|i| v.iter().map(|x| x[i]).collect()).collect()
+    };
+    let pose_change = if joints.is_empty() {
+        pose_change
+    } else {
+        let logged: Vec<Vec<f64>> = joints
+            .iter()
+            .map(|j| prepared(&mut j.error.iter().copied()))
+            .collect();
+        let logged = each(&logged, dt, band, |_| Complex::new(1.0, 0.0));
+        let v: Vec<Vector6<f64>> = (0..n)
+            .map(|k| {
+                let x = Vector6::from_fn(|i, _| pose_change[i][k]);
+                let jacobian = kinematics::jacobian(&model.geometry, &poses[k]);
+                let mut dq = jacobian * x;
+                for (j, e) in joints.iter().zip(&logged) {
+                    dq[j.joint] = e[k];
+                }
+                jacobian.lu().solve(&dq).unwrap_or(x)
             })
             .collect();
         (0..6).map(|i| v.iter().map(|x| x[i]).collect()).collect()

@@ -19,8 +19,8 @@ pub mod drive;
 mod learning;
 mod run;
 
-pub use learning::{Band, FADE_IN_S, correction, margins, q_filter};
+pub use learning::{Band, FADE_IN_S, JointError, correction, margins, q_filter};
 pub use run::{
-    CUT_FADE_S, ENDS_S, FromRecord, IterateError, IterationRow, Learned, MAX_CUTS, Simulated,
-    from_record, simulate,
+    CUT_FADE_S, ENDS_S, FromRecord, IterateError, IterationRow, JointRow, Learned, MAX_CUTS,
+    Simulated, from_record, simulate,
 };

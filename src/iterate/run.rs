@@ -8,9 +8,10 @@ use std::f64::consts::PI;
 
 use nalgebra::Vector6;
 
-use super::learning::{Band, correction, margins};
+use super::learning::{Band, JointError, correction, margins};
 use crate::identify::compare;
 use crate::model::RigModel;
+use crate::model::kinematics::{self, Pose};
 use crate::pipeline::profile::{self, Trajectory};
 use crate::pipeline::setpoints::{self, SetpointTable};
 use crate::record::SensorChannels;
@@ -190,8 +191,8 @@ fn within_ends(scenario: &Scenario, times_s: &[f64]) -> Vec<bool> {
         .collect()
 }
 
-/// `played`'s ideal reading at `times_s`, linear between its samples.
-fn ideal_at(played: &Played, times_s: &[f64]) -> Vec<[f64; 6]> {
+/// `values` (one per `played` sample) at `times_s`, linear between the samples.
+fn played_at(played: &Played, values: &[[f64; 6]], times_s: &[f64]) -> Vec<[f64; 6]> {
     let t = &played.times_s;
     let dt = t[1] - t[0];
     times_s
@@ -200,10 +201,25 @@ fn ideal_at(played: &Played, times_s: &[f64]) -> Vec<[f64; 6]> {
             let x = ((time - t[0]) / dt).clamp(0.0, (t.len() - 1) as f64);
             let k = (x.floor() as usize).min(t.len() - 2);
             let f = x - k as f64;
-            let (a, b) = (played.ideal[k], played.ideal[k + 1]);
+            let (a, b) = (values[k], values[k + 1]);
             std::array::from_fn(|c| a[c] * (1.0 - f) + b[c] * f)
         })
         .collect()
+}
+
+/// A joint the record logs by its encoder, in a hardware run learned from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointRow {
+    /// The joint's index in [`JOINTS`](crate::record::JOINTS).
+    pub joint: usize,
+    /// The encoder against the set-point trajectory the scenario wants, its mean (m or
+    /// rad; the comparison's window): the servos' static sag under the plate's weight
+    /// and what else is constant, outside Q's band, which the iteration leaves.
+    pub error_mean: f64,
+    /// The same about its mean, RMS: what the iteration works on.
+    pub error_rms: f64,
+    /// What the model predicts for it in the next run (about its mean, RMS).
+    pub predicted_error_rms: f64,
 }
 
 /// How many times the learned change is cut where the next drive would break a limit
@@ -228,12 +244,16 @@ pub struct Learned {
     /// The error the model predicts for the next run, per axis (the comparison's
     /// window): this run's less what the change of drive changes in the model's reading.
     pub predicted_error_rms: [f64; 6],
+    /// The encoders learned from, this run's error and the next run's predicted (the
+    /// same way, from the model's encoders).
+    pub joints: Vec<JointRow>,
 }
 
 /// The next drive from a run of `drive` whose record at the command's times `times_s`
 /// (uniform) reads `recorded` against `expected`; the model is `scenario`, and `before`
-/// the model playing `drive` (from the run before, not played again). `iteration` names
-/// the next drive in a refusal.
+/// the model playing `drive` (from the run before, not played again); `joints` the
+/// record's encoders against the set-point trajectory, where it logs them. `iteration`
+/// names the next drive in a refusal.
 #[allow(clippy::too_many_arguments)]
 fn learn(
     model: &RigModel,
@@ -243,6 +263,7 @@ fn learn(
     times_s: &[f64],
     recorded: &[[f64; 6]],
     expected: &[[f64; 6]],
+    joints: &[JointError],
     before: &Played,
     iteration: usize,
 ) -> Result<Learned, IterateError> {
@@ -260,6 +281,7 @@ fn learn(
         &scenario.iteration,
         times_s,
         &error,
+        joints,
     );
     // Where the changed drive would break a limit or make parts clash, the change is
     // cut there (faded out over CUT_FADE_S each side), not played past the limit.
@@ -303,16 +325,52 @@ fn learn(
         * (times_s[1] - times_s[0]);
     let span = scenario.profile.duration_s;
     let played = study::play(model, scenario, &next, &next_table, span, scenario.seed)?;
-    let (before, after) = (ideal_at(before, times_s), ideal_at(&played, times_s));
+    let change = |pick: fn(&Played) -> &[[f64; 6]]| -> Vec<[f64; 6]> {
+        let (a, b) = (
+            played_at(before, pick(before), times_s),
+            played_at(&played, pick(&played), times_s),
+        );
+        a.iter()
+            .zip(&b)
+            .map(|(a, b)| std::array::from_fn(|c| b[c] - a[c]))
+            .collect()
+    };
+    let within = within_ends(scenario, times_s);
+    let reading = change(|p| &p.ideal);
     let predicted: Vec<[f64; 6]> = (0..times_s.len())
-        .map(|k| std::array::from_fn(|ch| error[k][ch] - (after[k][ch] - before[k][ch])))
+        .map(|k| std::array::from_fn(|ch| error[k][ch] - reading[k][ch]))
         .collect();
     let zero = vec![[0.0; 6]; predicted.len()];
+    let encoders = change(|p| &p.encoders);
+    // (mean, RMS about it) over the comparison's window.
+    let spread = |x: &mut dyn Iterator<Item = f64>| -> (f64, f64) {
+        let x: Vec<f64> = x
+            .zip(&within)
+            .filter(|(_, keep)| **keep)
+            .map(|(v, _)| v)
+            .collect();
+        let mean = x.iter().sum::<f64>() / x.len().max(1) as f64;
+        (mean, study::rms(x.iter().map(|v| v - mean)))
+    };
+    let joints = joints
+        .iter()
+        .map(|j| {
+            let (error_mean, error_rms) = spread(&mut j.error.iter().copied());
+            let after = j.error.iter().zip(&encoders).map(|(e, d)| e - d[j.joint]);
+            JointRow {
+                joint: j.joint,
+                error_mean,
+                error_rms,
+                predicted_error_rms: spread(&mut after.into_iter()).1,
+            }
+        })
+        .collect();
     Ok(Learned {
         drive: next,
         table: next_table,
         cut_s,
-        predicted_error_rms: rms_by_axis(&predicted, &zero, &within_ends(scenario, times_s)),
+        predicted_error_rms: rms_by_axis(&predicted, &zero, &within),
+        joints,
         played,
     })
 }
@@ -344,6 +402,7 @@ pub fn simulate(
             times_s,
             recorded,
             ideal,
+            ..
         } = study::play(model, plant, &drive, &table, span, plant.seed + k as u64)?;
         let expected = study::expectation(scenario, &reference, &times_s)?;
         let within = within_ends(scenario, &times_s);
@@ -373,6 +432,7 @@ pub fn simulate(
             &times_s,
             &recorded,
             &expected,
+            &[],
             &model_run,
             k + 1,
         )?;
@@ -431,15 +491,14 @@ pub fn from_record(
     let offset_s = compare::offset_of(record, scenario, &rows)?;
     let data = compare::record_data(record, scenario)?;
     let end = scenario.profile.duration_s;
-    let (times, recorded): (Vec<f64>, Vec<[f64; 6]>) = (0..data.times_s.len())
-        .map(|k| {
-            (
-                data.times_s[k] - offset_s,
-                std::array::from_fn(|ch| data.values[ch][k]),
-            )
-        })
-        .filter(|(t, _)| *t >= 0.0 && *t <= end)
-        .unzip();
+    let kept: Vec<usize> = (0..data.times_s.len())
+        .filter(|&k| (0.0..=end).contains(&(data.times_s[k] - offset_s)))
+        .collect();
+    let times: Vec<f64> = kept.iter().map(|&k| data.times_s[k] - offset_s).collect();
+    let recorded: Vec<[f64; 6]> = kept
+        .iter()
+        .map(|&k| std::array::from_fn(|ch| data.values[ch][k]))
+        .collect();
     if times.len() < 3 {
         return Err(StudyError::Failed(format!(
             "the record overlaps the command in {} sample(s); expected the whole move recorded",
@@ -449,6 +508,27 @@ pub fn from_record(
     }
     let (times_s, recorded) = (&times[..], &recorded[..]);
     let expected = study::expectation(scenario, &reference, times_s)?;
+    // The encoders against the set-point trajectory the scenario wants: the command's
+    // inverse kinematics (eqs. 2.6, 2.7) as a change from home, at the same times.
+    let g = &model.geometry;
+    let home = kinematics::actuated(g, &g.home);
+    let wanted: Vec<nalgebra::Vector6<f64>> = times_s
+        .iter()
+        .map(|&t| kinematics::actuated(g, &Pose::from_vector(&reference.pose_at(t))) - home)
+        .collect();
+    let joints: Vec<JointError> = record
+        .joints
+        .iter()
+        .filter(|j| j.kind == crate::record::JointKind::Encoder)
+        .map(|j| JointError {
+            joint: j.joint,
+            error: kept
+                .iter()
+                .zip(&wanted)
+                .map(|(&k, q)| q[j.joint] - j.values[k])
+                .collect(),
+        })
+        .collect();
     let learned = learn(
         model,
         scenario,
@@ -457,6 +537,7 @@ pub fn from_record(
         times_s,
         recorded,
         &expected,
+        &joints,
         &prediction,
         1,
     )?;

@@ -26,6 +26,9 @@ pub struct Played {
     pub recorded: Vec<[f64; 6]>,
     /// The same sensor ideal: its pole alone.
     pub ideal: Vec<[f64; 6]>,
+    /// The card's encoders at the same samples [Δd1 Δd2 Δd3 θ1 θ2 θ3] (m, rad; changes
+    /// from home).
+    pub encoders: Vec<[f64; 6]>,
 }
 
 /// Plays `table` on `scenario`'s rig (its controller, servos, clock and sensor) for
@@ -63,10 +66,15 @@ pub fn play(
     let times_s = (0..recorded.len())
         .map(|n| (n * every + 1) as f64 * dt)
         .collect();
+    // Sample n is read at the end of step n·every, as the sensor's.
+    let encoders = (0..recorded.len())
+        .map(|n| motion.trace[n * every].report.position)
+        .collect();
     Ok(Played {
         times_s,
         recorded,
         ideal,
+        encoders,
     })
 }
 

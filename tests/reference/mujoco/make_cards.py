@@ -122,7 +122,8 @@ class CardRig(ref.Rig):
 
     def record(self, card, fine_dt, ticks=None):
         """Settle, then follow `card`; the filtered reading at each of `ticks` (s from the
-        card's start, default every 1 ms to AFTER_LAST_S past its last point)."""
+        card's start, default every 1 ms to AFTER_LAST_S past its last point), and in
+        self.joints the actuated joints' positions there (self.rest_q at rest)."""
         m, d = self.m, self.d
         mujoco.mj_resetData(m, d)
         mujoco.set_mjcb_control(self.control)
@@ -134,6 +135,8 @@ class CardRig(ref.Rig):
                 mujoco.mj_step(m, d)
             y = self.sensed(0.0)  # the filter settled on the plate at rest
             self.rest = y.copy()
+            self.rest_q = d.qpos[self.qadr].copy()  # the actuated joints at rest
+            self.joints = []  # the actuated joints at each tick (changes from home)
             self.card = card
             if ticks is None:
                 count = int((card.t_end + AFTER_LAST_S) / TICK_S)
@@ -165,6 +168,7 @@ class CardRig(ref.Rig):
                 x0 = x1
                 while tick < len(ticks) and abs(b - ticks[tick]) < 1e-12:
                     rows.append(np.concatenate([[ticks[tick]], y]))
+                    self.joints.append(d.qpos[self.qadr].copy())
                     tick += 1
             assert tick == len(ticks), (tick, len(ticks))
             assert not self.saturated.any(), self.saturated

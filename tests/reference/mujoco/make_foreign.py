@@ -21,6 +21,9 @@ channels: `Time (s),AR10 Ax (V),...`.
         # the same rig playing another table (twin iterate's table.csv): STEM.csv
     ... --ideal   # also STEM_ideal.csv: the reading without the sensor's own error (its
                   # pole alone, at its place and turn), to split a record's error
+    ... --encoders  # also the card's encoder log: six more columns, `Enc leg1_prismatic
+                    # (mm)` ... `Enc leg3_active (deg)`, the actuated joints' changes from
+                    # home in whole counts (ENCODER_COUNT_MM, ENCODER_COUNT_DEG)
 """
 
 import json
@@ -81,6 +84,12 @@ ACCEL_V_PER_UNIT = 0.2 / G
 GYRO_V_PER_UNIT = 1.6667e-3 / math.radians(1.0)
 ZERO_V = 2.5
 LSB_V = 20.0 / 65536
+# The card's encoders (assumed; the thesis gives no resolution): a 0.5 um count on the
+# legs (a 5 mm ball-screw lead over 10 000 counts a turn), 0.001 deg on the active joints.
+ENCODER_COUNT_MM = 0.0005
+ENCODER_COUNT_DEG = 0.001
+ENCODER_COLUMNS = [f"Enc leg{i}_prismatic (mm)" for i in (1, 2, 3)] + [
+    f"Enc leg{i}_active (deg)" for i in (1, 2, 3)]
 
 
 def rz(deg):
@@ -116,6 +125,13 @@ def main():
     signal = np.empty((n, 6))
     signal[~moving] = rig.rest  # the filtered reading at rest before the move
     signal[moving] = rows[:, 1:7]
+    encoders = np.empty((n, 6))  # the actuated joints, mm and deg, in whole counts
+    encoders[~moving] = rig.rest_q
+    encoders[moving] = np.array(rig.joints)
+    encoders[:, :3] = np.round(encoders[:, :3] * 1e3 / ENCODER_COUNT_MM) * ENCODER_COUNT_MM
+    encoders[:, 3:] = np.round(np.degrees(encoders[:, 3:]) / ENCODER_COUNT_DEG) * ENCODER_COUNT_DEG
+    encoders += 0.0  # no "-0.0000"
+    with_encoders = "--encoders" in sys.argv
     # Sensor axes: turned from the plate's by the secret rotation.
     turn = rz(t["sensor_rotation_z_deg"])
     f = signal[:, :3] @ turn  # rows: R^T f
@@ -153,9 +169,12 @@ def main():
     if "--name" in sys.argv:
         name = sys.argv[sys.argv.index("--name") + 1] + ".csv"
     with open(out_dir / name, "w") as fh:
-        fh.write("Time (s),AR10 Ax (V),AR10 Ay (V),AR10 Az (V),AR10 Wx (V),AR10 Wy (V),AR10 Wz (V)\n")
+        fh.write("Time (s),AR10 Ax (V),AR10 Ay (V),AR10 Az (V),AR10 Wx (V),AR10 Wy (V),AR10 Wz (V)"
+                 + "".join("," + c for c in ENCODER_COLUMNS if with_encoders) + "\n")
         for i in range(n):
-            fh.write(f"{times[i]:.6f}," + ",".join(f"{v:.9f}" if QUIET else f"{v:.6f}" for v in out[i]) + "\n")
+            enc = "".join(f",{v:.4f}" for v in encoders[i]) if with_encoders else ""
+            fh.write(f"{times[i]:.6f}," + ",".join(f"{v:.9f}" if QUIET else f"{v:.6f}" for v in out[i])
+                     + enc + "\n")
     truth = {
         "record": name,
         "assumed_scenario": "scenarios/mixed6.toml",
