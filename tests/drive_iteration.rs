@@ -447,8 +447,16 @@ fn with_the_encoder_log_the_joints_follow_the_command_and_the_sensor_sees_it() {
         .iter()
         .map(|&joint| {
             let at = |r: &serde_json::Value, key: &str| r["joints"][joint][key].as_f64().unwrap();
-            let row = (joint, at(&r1, "error_rms"), at(&r2, "error_rms"), at(&r1, "predicted_error_rms"));
-            println!("{joint}: {:.4} → {:.4} (predicted {:.4})", row.1, row.2, row.3);
+            let row = (
+                joint,
+                at(&r1, "error_rms"),
+                at(&r2, "error_rms"),
+                at(&r1, "predicted_error_rms"),
+            );
+            println!(
+                "{joint}: {:.4} → {:.4} (predicted {:.4})",
+                row.1, row.2, row.3
+            );
             row
         })
         .collect();

@@ -37,7 +37,10 @@ fn identified(record_file: &str, scenario: &str) -> (Identification, Scenario) {
     let c = compare::compare(&model, &s, &channels, 10.0).unwrap();
     let data = compare::record_data(&channels, &s).unwrap();
     let problem = Problem::new(&model, &s, s.profile.duration_s * 1.02 + 0.1).unwrap();
-    (identify::identify(&problem, &data, c.offset_s).unwrap(), s)
+    (
+        identify::identify(&problem, &data, &c.search.best).unwrap(),
+        s,
+    )
 }
 
 /// A fitted value is the truth within this many σ.
@@ -476,16 +479,124 @@ fn a_bad_overlay_is_refused_naming_it() {
 /// The fit of a record of the independent MuJoCo rig (`tests/reference/mujoco/`,
 /// `make_foreign.py`): the identification and the truth of its rig.
 fn foreign_fit(record: &str, truth: &str) -> (Identification, serde_json::Value) {
+    let (ident, truth, _) = foreign_fit_from(record, truth, &[], None);
+    (ident, truth)
+}
+
+/// [`foreign_fit`] of `scenarios/mixed6.toml` with `overlays` (in
+/// `tests/reference/mujoco`), started from `start` (default: where the search puts it);
+/// also the comparison.
+fn foreign_fit_from(
+    record: &str,
+    truth: &str,
+    overlays: &[&str],
+    start: Option<&dyn Fn(&compare::Comparison) -> identify::search::Minimum>,
+) -> (Identification, serde_json::Value, compare::Comparison) {
     let model = common::sp100d();
-    let s = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
     let dir = Path::new(&common::repo_path("tests/reference/mujoco")).to_path_buf();
+    let overlays: Vec<std::path::PathBuf> = overlays.iter().map(|o| dir.join(o)).collect();
+    let s = Scenario::load_with(common::repo_path("scenarios/mixed6.toml"), &overlays).unwrap();
     let channels = record::load(&dir.join(record), &CaptureToml::default()).unwrap();
     let t: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join(truth)).unwrap()).unwrap();
     let c = compare::compare(&model, &s, &channels, 10.0).unwrap();
     let data = compare::record_data(&channels, &s).unwrap();
     let problem = Problem::new(&model, &s, s.profile.duration_s * 1.02 + 0.1).unwrap();
-    (identify::identify(&problem, &data, c.offset_s).unwrap(), t)
+    let from = start.map_or(c.search.best, |f| f(&c));
+    (identify::identify(&problem, &data, &from).unwrap(), t, c)
+}
+
+/// Each identifiable parameter of `ident` against the rig's `truth`: the report, and
+/// those beyond [`WITHIN_SIGMAS`] that `model_error` does not name.
+fn right_or_named(
+    ident: &Identification,
+    truth: &serde_json::Value,
+) -> (String, Vec<&'static str>) {
+    let mut report = String::new();
+    let mut failures = Vec::new();
+    for (i, e) in ident.estimates.iter().enumerate() {
+        if !e.identifiable {
+            continue;
+        }
+        let z =
+            (e.fitted - truth["parameters"][e.key].as_f64().unwrap()) / sigma_with_walk(ident, i);
+        let named = !e.model_error().is_empty();
+        report += &format!(
+            "{:<28} z {z:+6.2} engine {:+.2}σ transients {:+.2}σ{}\n",
+            e.key,
+            e.engine_shift / e.sigma,
+            e.transient_shift / e.sigma,
+            if named { " named" } else { "" }
+        );
+        if z.abs() > WITHIN_SIGMAS && !named {
+            failures.push(e.key);
+        }
+    }
+    (report, failures)
+}
+
+/// How near the truth's clock the search before the fit must start it on the linear
+/// card's record (measured 2026-12-22: 10.0886 ms against 10.09, the grid's step 0.011
+/// ms; from the assumed 10.12 ms the fit had ended at 10.1171).
+const SEARCH_FINDS_MS: f64 = 0.005;
+
+/// A linear card's record of the independent rig (`make_foreign.py --case linear`,
+/// `foreign_linear.csv`: the velocity feed-forward jumps at every card point, and the
+/// cost ripples at the point rate in the clock and the start). Issue #25, item 4: from
+/// the assumed clock (10.12 ms; the rig's is 10.09) the alignment lands 2.7 ms early
+/// and Levenberg–Marquardt settles in a wrong ripple, the interval at z ≈ +34, the
+/// start z ≈ −100, the servo gain ×0.48 (this test plays that start too, and holds it
+/// there, so that the search is what it shows to matter). The search over the clock
+/// and the start before the fit (`identify::search`) starts it within SEARCH_FINDS_MS
+/// of the truth's clock, and every identifiable parameter then is right or named in
+/// `model_error` (the linear card's own engine error at its corners, item 1's
+/// shortfall, moves the interval, the start and the servo gain by 1–6σ at a quarter
+/// step). The C² spline's record (`--case c2`, `foreign_c2.csv`) is fitted from the
+/// search too, every identifiable parameter right or named; the Catmull–Rom card's is
+/// [`on_a_record_the_twin_did_not_write_every_parameter_is_right_or_named`]'s.
+#[test]
+fn on_a_linear_cards_record_the_search_finds_the_clock_before_the_fit() {
+    let truth_ms = 10.09;
+    for (record, truth, overlay) in [
+        (
+            "foreign_linear.csv",
+            "foreign_linear_truth.json",
+            "linear_card.toml",
+        ),
+        ("foreign_c2.csv", "foreign_c2_truth.json", "c2_card.toml"),
+    ] {
+        let (ident, truth, c) = foreign_fit_from(record, truth, &[overlay], None);
+        let (report, failures) = right_or_named(&ident, &truth);
+        eprintln!("{record}: {}\n{report}", c.search.sentence());
+        assert!(failures.is_empty(), "{record}: {failures:?}\n{report}");
+        if overlay == "linear_card.toml" {
+            let found_ms = c.search.best.interval_s * 1e3;
+            assert!(
+                (found_ms - truth_ms).abs() <= SEARCH_FINDS_MS,
+                "{}",
+                c.search.sentence()
+            );
+        }
+    }
+    // Without the search: the wrong ripple, confidently.
+    let assumed = |c: &compare::Comparison| identify::search::Minimum {
+        interval_s: 10.12e-3,
+        offset_s: c.offset_s,
+        chi2: f64::NAN,
+    };
+    let (stuck, _, _) = foreign_fit_from(
+        "foreign_linear.csv",
+        "foreign_linear_truth.json",
+        &["linear_card.toml"],
+        Some(&assumed),
+    );
+    let interval = &stuck.estimates[identify::INTERVAL];
+    let z = (interval.fitted - truth_ms) / interval.sigma;
+    assert!(
+        z > 10.0,
+        "from the assumed clock: {} ms, z = {z:+.1}",
+        interval.fitted
+    );
 }
 
 /// The noise seeds of the independent rig's record (`make_foreign.py --seed N`; 25 is
@@ -572,42 +683,8 @@ fn on_records_the_twin_did_not_write_the_sigmas_are_honest() {
 
 #[test]
 fn on_a_record_the_twin_did_not_write_every_parameter_is_right_or_named() {
-    let model = common::sp100d();
-    let s = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
-    let dir = common::repo_path("tests/reference/mujoco");
-    let channels = record::load(
-        &Path::new(&dir).join("foreign_mixed6_1khz.csv"),
-        &CaptureToml::default(),
-    )
-    .unwrap();
-    let t: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(Path::new(&dir).join("foreign_mixed6_truth.json")).unwrap(),
-    )
-    .unwrap();
-    let c = compare::compare(&model, &s, &channels, 10.0).unwrap();
-    let data = compare::record_data(&channels, &s).unwrap();
-    let problem = Problem::new(&model, &s, s.profile.duration_s * 1.02 + 0.1).unwrap();
-    let ident = identify::identify(&problem, &data, c.offset_s).unwrap();
-    let mut report = String::new();
-    let mut failures = Vec::new();
-    for (i, e) in ident.estimates.iter().enumerate() {
-        if !e.identifiable {
-            continue;
-        }
-        let truth = t["parameters"][e.key].as_f64().unwrap();
-        let z = (e.fitted - truth) / sigma_with_walk(&ident, i);
-        let named = !e.model_error().is_empty();
-        report += &format!(
-            "{:<28} z {z:+6.2} engine {:+.2}σ transients {:+.2}σ{}\n",
-            e.key,
-            e.engine_shift / e.sigma,
-            e.transient_shift / e.sigma,
-            if named { " named" } else { "" }
-        );
-        if z.abs() > WITHIN_SIGMAS && !named {
-            failures.push(e.key);
-        }
-    }
+    let (ident, t) = foreign_fit("foreign_mixed6_1khz.csv", "foreign_mixed6_truth.json");
+    let (report, failures) = right_or_named(&ident, &t);
     eprintln!("{report}");
     assert!(failures.is_empty(), "{failures:?}\n{report}");
     // The sensor's own parameters the record determines are right.

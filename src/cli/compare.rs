@@ -50,7 +50,7 @@ pub fn compare_cmd(
         scenario.profile.duration_s * stretch * 1.02 + 0.1,
     )
     .with_context(context)?;
-    let ident = identify::identify(&problem, &data, c.offset_s).with_context(context)?;
+    let ident = identify::identify(&problem, &data, &c.search.best).with_context(context)?;
     // The fitted twin at the comparison's samples, for the files and figures.
     let overlap: Vec<f64> = c.rows.iter().map(|r| r.0 + c.offset_s).collect();
     let fitted = problem
@@ -115,6 +115,7 @@ pub fn compare_cmd(
         "command": "compare",
         "twin_version": env!("CARGO_PKG_VERSION"),
     }))?;
+    println!("{}", c.search.sentence());
     print_summary(&channels, &scenario, &c, &ident, &explanation);
     if let Some(d) = &advice {
         println!(
@@ -248,6 +249,15 @@ fn compare_json(
             "overlap_command_s": [c.overlap_s.0, c.overlap_s.1],
             "overlap_samples": c.overlap_samples,
             "rest_samples": c.rest_samples,
+            "search": {
+                "clocks": c.search.clocks,
+                "span_fraction": twin::identify::search::SPAN,
+                "start": minimum_json(&c.search.best),
+                "minima": c.search.minima.iter().map(minimum_json).collect::<Vec<_>>(),
+                "chi2_spread": c.search.chi2_spread,
+                "close": c.search.close().iter().map(minimum_json).collect::<Vec<_>>(),
+                "sentence": c.search.sentence(),
+            },
         },
         "vs_twin": per_axis(&c.vs_twin),
         "vs_thesis": per_axis(&c.vs_thesis),
@@ -256,6 +266,10 @@ fn compare_json(
         "explanation": AXES.iter().zip(explanation).map(|(a, e)| (a.to_string(), serde_json::to_value(e).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
         "advice": advice.map(|d| design_json(d, IDENTIFY_FILE)),
     })
+}
+
+fn minimum_json(m: &twin::identify::search::Minimum) -> serde_json::Value {
+    json!({"interval_ms": m.interval_s * 1e3, "offset_s": m.offset_s, "chi2": m.chi2})
 }
 
 /// The identification test `twin compare` writes where the record leaves unknowns.

@@ -94,6 +94,8 @@ pub struct Comparison {
     pub rows: Vec<AlignedSample>,
     /// The joints' logs the record has, against the twin's.
     pub joints: Vec<JointComparison>,
+    /// The card's clock and the record's start searched over, where the fit starts.
+    pub search: super::search::ClockSearch,
 }
 
 /// The record's channels in physical units, per axis in [`AXES`] order.
@@ -252,8 +254,10 @@ pub fn compare(
         }
     };
     let joints = compare_joints(record, &study.trace, &inside, &command_time);
+    let search = super::search::clock(scenario, &values, &times, rows, offset_s)?;
     Ok(Comparison {
         joints,
+        search,
         record_rate_hz: 1.0 / dt,
         twin_rate_hz: 1.0 / twin.interval_s,
         record_samples: n,

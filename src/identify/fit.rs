@@ -197,15 +197,17 @@ pub(super) fn determined(
 }
 
 /// Identifies the parameters from `data`, starting from the scenario's assumptions
-/// and the record's aligned start `time_offset_s`: a first fit in the directions the
+/// but for the card's clock and the record's start, which start where the search before
+/// the fit found them (`start`, [`search::clock`](super::search::clock)): a first fit in the directions the
 /// record determines with the sensor's stated noise ([`predicted_noise`]), the noise
 /// measured on its residual, the identifiable directions from the information there
 /// with that noise, and the final fit in those directions from the assumed values.
 pub fn identify(
     problem: &Problem,
     record: &Data,
-    time_offset_s: f64,
+    start: &super::search::Minimum,
 ) -> Result<Identification, StudyError> {
+    let time_offset_s = start.offset_s;
     let wall = std::time::Instant::now();
     let duration = problem.scenario.profile.duration_s;
     let data = &record.during(time_offset_s, duration);
@@ -229,7 +231,9 @@ pub fn identify(
     let d = problem.sensitivities(&assumed, &data.times_s)?;
     let (kept, _, _) = determined(&information(&d, &stated));
     let zeros = vec![0.0; kept.len()];
-    let (first, evaluations_a) = minimise(problem, data, stated, assumed, kept, zeros)?;
+    let mut searched = assumed;
+    searched[INTERVAL] = start.interval_s;
+    let (first, evaluations_a) = minimise(problem, data, stated, searched, kept, zeros)?;
     // The move as the first fit times it: the pre-fit alignment is off where the
     // card's clock is (18 ms over a 12 s test at 0.3 %).
     let data = &record.during(first[TIME_OFFSET], duration);

@@ -9,7 +9,8 @@
 //! tolerance), `noise.rs` (the record's coloured noise, its whitening and the Fisher
 //! information), `problem.rs` (the twin as a function of the parameters, its residual
 //! and derivatives), `fit.rs` (Levenberg–Marquardt within the determined directions, the
-//! correlations and the Cramér–Rao bound), `estimate.rs` (the answer and its overlay).
+//! correlations and the Cramér–Rao bound), `estimate.rs` (the answer and its overlay), `search.rs` (the card's clock and the
+//! record's start searched over before the fit).
 //!
 //! **The identification.** What a hardware record determines about the rig (issue #13, step 3): the card's
 //! actual contour interval, the servos' gain, the record's time of the command's start,
@@ -56,6 +57,7 @@ mod fit;
 mod noise;
 mod parameters;
 mod problem;
+pub mod search;
 
 pub use estimate::*;
 pub use fit::{bound, identify};

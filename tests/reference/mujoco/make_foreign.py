@@ -72,6 +72,7 @@ AFTER_S = 0.5  # the DAQ stopped this long after the card's last point
 CASES = {
     "stiff500": {"servo_gain_scale": 1.1, "rate_hz": 500.0},
     "linear": {"interpolation": "linear"},
+    "c2": {"interpolation": "c2_cubic"},
     "designed": {"setpoints": "cards_identify_setpoints.csv"},
 }
 

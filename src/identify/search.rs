@@ -1,0 +1,253 @@
+//! The card's clock and the record's start searched over before the fit (issue #25,
+//! item 4): Levenberg–Marquardt descends from where it starts, and a record of a card
+//! whose feed-forward jumps at every point (the linear card) has a cost rippled at the
+//! card's point rate in the start and the clock, so that from the assumed clock the
+//! alignment lands a quarter of a point early and the fit settles in the wrong ripple.
+//!
+//! The search plays the twin once, at the assumed clock c₀, and reads it stretched: the
+//! card at clock c plays its point k at k·c, so its prediction at command time t is, to
+//! first order in c/c₀ − 1, the one at c₀ at t·c₀/c (the servos' lag is not stretched,
+//! a second-order change over the ±[`SPAN`] searched). Over a grid of clocks whose
+//! neighbours move the last point by [`END_SHIFT_S`], each clock's best start is found
+//! on the record's grid, and its χ² (each channel's residual, mean removed, over the
+//! sensor's stated noise σ²) kept; the best clock is refined by a parabola through its
+//! neighbours. Every local minimum of χ² over the clocks is kept, and two are *close*
+//! where their χ² differ by less than χ²'s own spread, √(2 m) for m residual samples:
+//! the record cannot tell them apart, and the fit is started from the best.
+
+use super::noise::predicted_noise;
+use crate::scenario::Scenario;
+use crate::study::{Row, StudyError};
+
+/// The clocks searched: the assumed one ± this fraction (the thesis's card ran 1.2 %
+/// slow).
+pub const SPAN: f64 = 0.02;
+
+/// Neighbouring clocks of the grid move the card's last point by this (s).
+pub const END_SHIFT_S: f64 = 0.002;
+
+/// The samples the grid's costs are taken over, at most (every k-th of the record);
+/// the refinement takes them all.
+const COARSE_SAMPLES: usize = 1500;
+
+/// One clock and its best start.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Minimum {
+    /// The card's interval (s).
+    pub interval_s: f64,
+    /// The record's time of the command's start (s, its own time base).
+    pub offset_s: f64,
+    /// χ² of the residual with the sensor's stated noise, every record sample.
+    pub chi2: f64,
+}
+
+/// What the search found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClockSearch {
+    /// Where the fit starts: the least χ², refined.
+    pub best: Minimum,
+    /// Every local minimum over the grid of clocks, the least first.
+    pub minima: Vec<Minimum>,
+    /// χ²'s own spread, √(2 m): minima closer than this are not told apart.
+    pub chi2_spread: f64,
+    /// Clocks tried.
+    pub clocks: usize,
+}
+
+impl ClockSearch {
+    /// The minima other than the best whose χ² is within [`ClockSearch::chi2_spread`]
+    /// of it.
+    pub fn close(&self) -> Vec<Minimum> {
+        self.minima
+            .iter()
+            .skip(1)
+            .filter(|m| m.chi2 - self.minima[0].chi2 < self.chi2_spread)
+            .copied()
+            .collect()
+    }
+}
+
+impl ClockSearch {
+    /// What the search says: where the fit starts, and the minima it cannot tell apart.
+    pub fn sentence(&self) -> String {
+        let at = |m: &Minimum| {
+            format!(
+                "{:.4} ms with the start at {:.4} s (χ² {:.0})",
+                m.interval_s * 1e3,
+                m.offset_s,
+                m.chi2
+            )
+        };
+        let mut text = format!(
+            "the card's clock searched over {} clocks (±{} %): the fit starts at {}",
+            self.clocks,
+            SPAN * 100.0,
+            at(&self.best)
+        );
+        let close = self.close();
+        if !close.is_empty() {
+            text += &format!(
+                "; {} other minimum(s) within χ²'s own spread ({:.0}) of it, which this record cannot tell apart: {}",
+                close.len(),
+                self.chi2_spread,
+                close.iter().map(at).collect::<Vec<_>>().join(", ")
+            );
+        }
+        text
+    }
+}
+
+/// The record and the twin's prediction at the assumed clock, read stretched.
+struct Stretched<'a> {
+    values: &'a [Vec<f64>],
+    times: &'a [f64],
+    rows: &'a [Row],
+    sigma: [f64; 6],
+    assumed_s: f64,
+}
+
+impl Stretched<'_> {
+    /// The prediction's channel `c` at command time `t`: linear between samples, held
+    /// at the ends.
+    fn twin(&self, c: usize, t: f64) -> f64 {
+        let (first, dt) = (
+            self.rows[0].time_s,
+            self.rows[1].time_s - self.rows[0].time_s,
+        );
+        let n = self.rows.len();
+        let x = ((t - first) / dt).clamp(0.0, (n - 1) as f64);
+        let k = (x.floor() as usize).min(n - 2);
+        let u = x - k as f64;
+        self.rows[k].recorded[c] * (1.0 - u) + self.rows[k + 1].recorded[c] * u
+    }
+
+    /// χ² at clock `interval_s` and start `offset_s` over every `every`-th sample,
+    /// scaled to the whole record.
+    fn chi2(&self, interval_s: f64, offset_s: f64, every: usize) -> f64 {
+        let stretch = self.assumed_s / interval_s;
+        let kept: Vec<usize> = (0..self.times.len()).step_by(every).collect();
+        (0..6)
+            .map(|c| {
+                let r: Vec<f64> = kept
+                    .iter()
+                    .map(|&k| {
+                        self.values[c][k] - self.twin(c, (self.times[k] - offset_s) * stretch)
+                    })
+                    .collect();
+                let mean = r.iter().sum::<f64>() / r.len() as f64;
+                r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / self.sigma[c].powi(2)
+            })
+            .sum::<f64>()
+            * every as f64
+    }
+
+    /// The best start at `interval_s` within `offset_s` ± `window_s` on the record's
+    /// grid, then the parabola through it and its neighbours.
+    fn best_start(&self, interval_s: f64, offset_s: f64, window_s: f64, every: usize) -> Minimum {
+        let dt = self.times[1] - self.times[0];
+        let steps = (window_s / dt).ceil() as i64;
+        let at = |k: i64| offset_s + k as f64 * dt;
+        let cost = |k: i64| self.chi2(interval_s, at(k), every);
+        let (k, c1) = (-steps..=steps)
+            .map(|k| (k, cost(k)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("a window of at least one start");
+        let (c0, c2) = (cost(k - 1), cost(k + 1));
+        let curvature = c0 - 2.0 * c1 + c2;
+        let shift = if curvature > 0.0 {
+            (0.5 * (c0 - c2) / curvature).clamp(-0.5, 0.5)
+        } else {
+            0.0
+        };
+        let offset_s = at(k) + shift * dt;
+        Minimum {
+            interval_s,
+            offset_s,
+            chi2: self.chi2(interval_s, offset_s, every),
+        }
+    }
+}
+
+/// Searches the card's clock and the record's start: `values` per channel at `times`
+/// (the record, physical units, uniform), `rows` the twin's noiseless prediction of
+/// `scenario` (its clock the assumed one) on the command's time, `offset_s` the
+/// alignment there; the noise is the scenario's sensor's stated noise.
+pub fn clock(
+    scenario: &Scenario,
+    values: &[Vec<f64>],
+    times: &[f64],
+    rows: &[Row],
+    offset_s: f64,
+) -> Result<ClockSearch, StudyError> {
+    let spec = scenario.sensor.as_ref().ok_or(StudyError::NoSensor)?;
+    if times.len() < 3 || rows.len() < 2 {
+        return Err(StudyError::Failed(format!(
+            "the record has {} sample(s) and the twin {}; expected the whole move recorded",
+            times.len(),
+            rows.len()
+        )));
+    }
+    let stated = predicted_noise(spec, 1.0 / (times[1] - times[0]), scenario.simulation.dt_s);
+    let sigma: [f64; 6] = std::array::from_fn(|c| stated[c].sigma);
+    let assumed_interval_s = scenario.controller.actual_interval_s;
+    let duration_s = scenario.profile.duration_s;
+    let s = Stretched {
+        values,
+        times,
+        rows,
+        sigma,
+        assumed_s: assumed_interval_s,
+    };
+    let every = times.len().div_ceil(COARSE_SAMPLES).max(1);
+    // The last point moves by duration·(c/c₀ − 1); the start the assumed clock aligned
+    // is off by up to half of it.
+    let step = assumed_interval_s * END_SHIFT_S / duration_s.max(END_SHIFT_S);
+    let half = (assumed_interval_s * SPAN / step).ceil() as i64;
+    let window = 0.5 * duration_s * SPAN + 0.01;
+    let grid: Vec<Minimum> = (-half..=half)
+        .map(|k| {
+            s.best_start(
+                assumed_interval_s + k as f64 * step,
+                offset_s,
+                window,
+                every,
+            )
+        })
+        .collect();
+    let mut minima: Vec<usize> = (0..grid.len())
+        .filter(|&k| {
+            (k == 0 || grid[k].chi2 <= grid[k - 1].chi2)
+                && (k + 1 == grid.len() || grid[k].chi2 <= grid[k + 1].chi2)
+        })
+        .collect();
+    minima.sort_by(|&a, &b| grid[a].chi2.total_cmp(&grid[b].chi2));
+    // Refined on every sample: each minimum's start near its own, the best's clock by
+    // the parabola through its neighbours.
+    let fine = |m: &Minimum| s.best_start(m.interval_s, m.offset_s, 3.0 * (times[1] - times[0]), 1);
+    let mut found: Vec<Minimum> = minima.iter().map(|&k| fine(&grid[k])).collect();
+    if let Some(&k) = minima.first()
+        && k > 0
+        && k + 1 < grid.len()
+    {
+        let (a, b, c) = (fine(&grid[k - 1]), found[0], fine(&grid[k + 1]));
+        let curvature = a.chi2 - 2.0 * b.chi2 + c.chi2;
+        if curvature > 0.0 {
+            let shift = (0.5 * (a.chi2 - c.chi2) / curvature).clamp(-0.5, 0.5);
+            let refined = fine(&Minimum {
+                interval_s: b.interval_s + shift * step,
+                ..b
+            });
+            if refined.chi2 <= b.chi2 {
+                found[0] = refined;
+            }
+        }
+    }
+    found.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
+    let samples = 6 * times.len();
+    Ok(ClockSearch {
+        best: found[0],
+        minima: found,
+        chi2_spread: (2.0 * samples as f64).sqrt(),
+        clocks: grid.len(),
+    })
+}
