@@ -479,23 +479,23 @@ fn a_bad_overlay_is_refused_naming_it() {
 /// The fit of a record of the independent MuJoCo rig (`tests/reference/mujoco/`,
 /// `make_foreign.py`): the identification and the truth of its rig.
 fn foreign_fit(record: &str, truth: &str) -> (Identification, serde_json::Value) {
-    let (ident, truth, _) = foreign_fit_from(record, truth, &[], None);
+    let (ident, truth, _) = foreign_fit_from(record, truth, "scenarios/mixed6.toml", &[], None);
     (ident, truth)
 }
 
-/// [`foreign_fit`] of `scenarios/mixed6.toml` with `overlays` (in
-/// `tests/reference/mujoco`), started from `start` (default: where the search puts it);
-/// also the comparison.
+/// [`foreign_fit`] of the scenario `base` with `overlays` (in `tests/reference/mujoco`),
+/// started from `start` (default: where the search puts it); also the comparison.
 fn foreign_fit_from(
     record: &str,
     truth: &str,
+    base: &str,
     overlays: &[&str],
     start: Option<&dyn Fn(&compare::Comparison) -> identify::search::Minimum>,
 ) -> (Identification, serde_json::Value, compare::Comparison) {
     let model = common::sp100d();
     let dir = Path::new(&common::repo_path("tests/reference/mujoco")).to_path_buf();
     let overlays: Vec<std::path::PathBuf> = overlays.iter().map(|o| dir.join(o)).collect();
-    let s = Scenario::load_with(common::repo_path("scenarios/mixed6.toml"), &overlays).unwrap();
+    let s = Scenario::load_with(common::repo_path(base), &overlays).unwrap();
     let channels = record::load(&dir.join(record), &CaptureToml::default()).unwrap();
     let t: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join(truth)).unwrap()).unwrap();
@@ -551,21 +551,45 @@ const SEARCH_FINDS_MS: f64 = 0.005;
 /// of the truth's clock, and every identifiable parameter then is right or named in
 /// `model_error` (the linear card's own engine error at its corners, item 1's
 /// shortfall, moves the interval, the start and the servo gain by 1–6σ at a quarter
-/// step). The C² spline's record (`--case c2`, `foreign_c2.csv`) is fitted from the
-/// search too, every identifiable parameter right or named; the Catmull–Rom card's is
+/// step). The C² spline's record (`--case c2`, `foreign_c2.csv`) and the stiff rig's
+/// at 500 Hz (`--case stiff500`: servos × 1.1, the Catmull–Rom card) are fitted from the
+/// search too, and so is the 12 s designed test's (`--case designed`, from
+/// `scenarios/identify_mixed6.toml`), every identifiable parameter right or named
+/// (measured 2026-12-22: within 2.1σ, 1.9σ and 2.3σ; before the search, the stiff rig's
+/// servo gain had ended at z = +8.1, measured 2026-12-18); the mixed test's own record is
 /// [`on_a_record_the_twin_did_not_write_every_parameter_is_right_or_named`]'s.
 #[test]
-fn on_a_linear_cards_record_the_search_finds_the_clock_before_the_fit() {
+fn on_the_independent_rigs_other_cards_and_servos_the_search_finds_the_clock() {
     let truth_ms = 10.09;
-    for (record, truth, overlay) in [
+    let mixed = "scenarios/mixed6.toml";
+    for (record, truth, base, overlay) in [
         (
             "foreign_linear.csv",
             "foreign_linear_truth.json",
+            mixed,
             "linear_card.toml",
         ),
-        ("foreign_c2.csv", "foreign_c2_truth.json", "c2_card.toml"),
+        (
+            "foreign_c2.csv",
+            "foreign_c2_truth.json",
+            mixed,
+            "c2_card.toml",
+        ),
+        (
+            "foreign_stiff500.csv",
+            "foreign_stiff500_truth.json",
+            mixed,
+            "",
+        ),
+        (
+            "foreign_designed.csv",
+            "foreign_designed_truth.json",
+            "scenarios/identify_mixed6.toml",
+            "",
+        ),
     ] {
-        let (ident, truth, c) = foreign_fit_from(record, truth, &[overlay], None);
+        let overlays: Vec<&str> = [overlay].into_iter().filter(|o| !o.is_empty()).collect();
+        let (ident, truth, c) = foreign_fit_from(record, truth, base, &overlays, None);
         let (report, failures) = right_or_named(&ident, &truth);
         eprintln!("{record}: {}\n{report}", c.search.sentence());
         assert!(failures.is_empty(), "{record}: {failures:?}\n{report}");
@@ -587,6 +611,7 @@ fn on_a_linear_cards_record_the_search_finds_the_clock_before_the_fit() {
     let (stuck, _, _) = foreign_fit_from(
         "foreign_linear.csv",
         "foreign_linear_truth.json",
+        mixed,
         &["linear_card.toml"],
         Some(&assumed),
     );

@@ -9,6 +9,10 @@
 # held directions move every seed's fit alike): both about 1 if the σ are honest.
 #
 #     bash tests/reference/mujoco/foreign_spread.sh [SEEDS…]    # default 31 … 42
+#     CASE=designed bash tests/reference/mujoco/foreign_spread.sh [SEEDS…]
+#         # the same rig playing the 12 s designed test (make_foreign.py --case designed,
+#         # the secrets of foreign_designed_truth.json), fitted from
+#         # scenarios/identify_mixed6.toml: about 2.5 min a seed
 #
 # From the repository root, after `cargo build --release`; about 50 s a seed (40 s of
 # MuJoCo, 10 s of fit). Needs python3 with mujoco 3.3.7, numpy and scipy (README.md
@@ -20,13 +24,17 @@ HERE=tests/reference/mujoco
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 SEEDS=${*:-31 32 33 34 35 36 37 38 39 40 41 42}
+if [ "${CASE:-}" = designed ]; then
+  RIG=(--case designed) SCENARIO=scenarios/identify_mixed6.toml TRUTH=$HERE/foreign_designed_truth.json
+else
+  RIG=() SCENARIO=scenarios/mixed6.toml TRUTH=$HERE/foreign_mixed6_truth.json
+fi
 for seed in $SEEDS; do
-  "$PYTHON" "$HERE/make_foreign.py" --seed "$seed" --out "$WORK" > /dev/null
-  "$TWIN" compare "$WORK/foreign_mixed6_1khz_seed$seed.csv" --scenario scenarios/mixed6.toml \
-    --out "$WORK/cmp$seed" > /dev/null
+  "$PYTHON" "$HERE/make_foreign.py" "${RIG[@]}" --seed "$seed" --name "rec$seed" --out "$WORK" > /dev/null
+  "$TWIN" compare "$WORK/rec$seed.csv" --scenario "$SCENARIO" --out "$WORK/cmp$seed" > /dev/null
   echo "seed $seed fitted" >&2
 done
-"$PYTHON" - "$HERE/foreign_mixed6_truth.json" "$WORK" $SEEDS <<'PY'
+"$PYTHON" - "$TRUTH" "$WORK" $SEEDS <<'PY'
 import json, math, sys
 truth = json.load(open(sys.argv[1]))["parameters"]
 fits = [json.load(open(f"{sys.argv[2]}/cmp{s}/compare.json"))["identification"]["parameters"]
