@@ -629,10 +629,10 @@ fn on_the_independent_rigs_other_cards_and_servos_the_search_finds_the_clock() {
 const SEEDS: [u32; 6] = [25, 26, 27, 28, 29, 30];
 /// How far the mean variance ratio over the 20 identifiable parameters of six seeds (5
 /// degrees of freedom each; a spread of √(2/100) ≈ 0.14 if they were independent, more
-/// as they are correlated) may lie from 1 when the σ are honest (measured: 1.18).
+/// as they are correlated) may lie from 1 when the σ are honest (measured 2026-12-22: 1.13).
 const HONEST_VARIANCE: f64 = 0.5;
 /// The RMS of z over the seeds and parameters when the σ are honest (the 1.3;
-/// measured 0.66, the largest |z| 2.7).
+/// measured 2026-12-22: 0.65, the largest |z| 2.7).
 const HONEST_RMS_Z: f64 = 1.3;
 
 #[test]
