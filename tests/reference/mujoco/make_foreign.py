@@ -98,6 +98,31 @@ def rz(deg):
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def played(t, extra, table, n=None):
+    """The rig of the secrets `t` (and the case's `extra`) playing `table`, read at the
+    DAQ's samples (`n` of them, default to AFTER_S past the card's last point): (times
+    from the DAQ's start, time from the card's start, whether the card has started, the
+    filtered reading in plate axes n x 6, the rig)."""
+    ref.SENSOR_P = np.array([t[f"sensor_position_{a}_mm"] for a in "xyz"]) * 1e-3
+    links, joints, balls = ref.parse_urdf(ref.URDF)
+    interval, pts = ref.read_setpoints(table)
+    card = cards.Card(extra.get("interpolation", "cubic"), t["actual_interval_ms"] * 1e-3, pts)
+    rig = cards.CardRig(links, joints, balls, ref.REF_DT, t["servo_gain_scale"])
+    # The DAQ's samples: before the move the rig rests on the first point; the reference
+    # is read at each sample's own time on the card's clock.
+    start = t["command_start_in_record_s"]
+    end = card.t_end + AFTER_S
+    n = n or int(round((start + end) * DAQ_HZ)) + 1
+    times = np.arange(n) / DAQ_HZ
+    since = times - start  # time from the card's start
+    moving = since > 1e-12
+    rows = rig.record(card, ref.REF_DT, ticks=since[moving])
+    signal = np.empty((n, 6))
+    signal[~moving] = rig.rest  # the filtered reading at rest before the move
+    signal[moving] = rows[:, 1:7]
+    return times, since, moving, signal, rig
+
+
 def main():
     t = dict(TRUTH)
     case = sys.argv[sys.argv.index("--case") + 1] if "--case" in sys.argv else None
@@ -106,26 +131,12 @@ def main():
     t.update({k: v for k, v in extra.items() if k in TRUTH})
     global DAQ_HZ
     DAQ_HZ = extra.get("rate_hz", DAQ_HZ)
-    ref.SENSOR_P = np.array([t[f"sensor_position_{a}_mm"] for a in "xyz"]) * 1e-3
-    links, joints, balls = ref.parse_urdf(ref.URDF)
     table = HERE / extra.get("setpoints", "cards_mixed6_setpoints.csv")
     if "--setpoints" in sys.argv:  # another table on the same rig (`twin iterate`'s)
         table = Path(sys.argv[sys.argv.index("--setpoints") + 1])
-    interval, pts = ref.read_setpoints(table)
-    card = cards.Card(extra.get("interpolation", "cubic"), t["actual_interval_ms"] * 1e-3, pts)
-    rig = cards.CardRig(links, joints, balls, ref.REF_DT, t["servo_gain_scale"])
-    # The DAQ's samples: before the move the rig rests on the first point; the reference
-    # is read at each sample's own time on the card's clock.
+    times, since, moving, signal, rig = played(t, extra, table)
     start = t["command_start_in_record_s"]
-    end = card.t_end + AFTER_S
-    n = int(round((start + end) * DAQ_HZ)) + 1
-    times = np.arange(n) / DAQ_HZ
-    since = times - start  # time from the card's start
-    moving = since > 1e-12
-    rows = rig.record(card, ref.REF_DT, ticks=since[moving])
-    signal = np.empty((n, 6))
-    signal[~moving] = rig.rest  # the filtered reading at rest before the move
-    signal[moving] = rows[:, 1:7]
+    n = len(times)
     encoders = np.empty((n, 6))  # the actuated joints, mm and deg, in whole counts
     encoders[~moving] = rig.rest_q
     encoders[moving] = np.array(rig.joints)
