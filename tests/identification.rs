@@ -726,10 +726,14 @@ fn on_a_record_the_twin_did_not_write_every_parameter_is_right_or_named() {
 const ABOVE_THE_BOUND: f64 = 1.2;
 const BELOW_THE_BOUND: f64 = 0.8;
 /// Not met: the DAQ's start, whose σ is 0.72 of the bound (measured 2026-12-22), held
-/// here at today's value and named as the shortfall, not the target. Fitted with the
-/// sensor's stated noise in place of the noise measured on the record's residual, the
-/// start's σ is 1.07 of the bound (the interval's 1.06, the servo gain's 0.92): the
-/// measured AR(1) noise is what makes it small; how, not yet traced.
+/// here at today's value and named as the shortfall, not the target. Traced so far: not
+/// the noise model (at the fit's parameters the σ with the preset's noise is the same,
+/// 7.54e-5 s against 7.53e-5), but the record's first sample after the card's start,
+/// inside the twin's first physics step, where its prediction ramps from the rest to
+/// the step's end: with the start 0.25 ms earlier in the sensitivities, so that no
+/// sample of the fit's window falls inside that step, the start's σ is 9.8e-5 s (0.94 of
+/// the bound) and the interval's 1.15e-3 ms (0.99): that one sample carries two fifths
+/// of the twin's information on the start.
 const START_BELOW_THE_BOUND_SHORTFALL: f64 = 0.65;
 
 /// The σ are as small as the record allows, and no smaller: on the independent rig's
