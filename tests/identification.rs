@@ -550,12 +550,11 @@ const SEARCH_FINDS_MS: f64 = 0.005;
 /// and the start before the fit (`identify::search`) starts it within SEARCH_FINDS_MS
 /// of the truth's clock, and every identifiable parameter then is right or named in
 /// `model_error` (the linear card's own engine error at its corners, item 1's
-/// shortfall, moves the interval, the start and the servo gain by 1–6σ at a quarter
-/// step). The C² spline's record (`--case c2`, `foreign_c2.csv`) and the stiff rig's
+/// shortfall, and its transients name the interval and the start). The C² spline's record (`--case c2`, `foreign_c2.csv`) and the stiff rig's
 /// at 500 Hz (`--case stiff500`: servos × 1.1, the Catmull–Rom card) are fitted from the
 /// search too, and so is the 12 s designed test's (`--case designed`, from
 /// `scenarios/identify_mixed6.toml`), every identifiable parameter right or named
-/// (measured 2026-12-22: within 2.1σ, 1.9σ and 2.3σ; before the search, the stiff rig's
+/// (measured 2026-12-22: within 2.0σ, 1.8σ and 2.2σ; before the search, the stiff rig's
 /// servo gain had ended at z = +8.1, measured 2026-12-18); the mixed test's own record is
 /// [`on_a_record_the_twin_did_not_write_every_parameter_is_right_or_named`]'s.
 #[test]
@@ -629,10 +628,10 @@ fn on_the_independent_rigs_other_cards_and_servos_the_search_finds_the_clock() {
 const SEEDS: [u32; 6] = [25, 26, 27, 28, 29, 30];
 /// How far the mean variance ratio over the 20 identifiable parameters of six seeds (5
 /// degrees of freedom each; a spread of √(2/100) ≈ 0.14 if they were independent, more
-/// as they are correlated) may lie from 1 when the σ are honest (measured 2026-12-22: 1.13).
+/// as they are correlated) may lie from 1 when the σ are honest (measured 2026-12-22: 1.12).
 const HONEST_VARIANCE: f64 = 0.5;
 /// The RMS of z over the seeds and parameters when the σ are honest (the 1.3;
-/// measured 2026-12-22: 0.65, the largest |z| 2.7).
+/// measured 2026-12-22: 0.64, the largest |z| 2.3).
 const HONEST_RMS_Z: f64 = 1.3;
 
 #[test]
@@ -725,25 +724,18 @@ fn on_a_record_the_twin_did_not_write_every_parameter_is_right_or_named() {
 /// within 1.2×) and below it (a σ below the bound claims more than the record holds).
 const ABOVE_THE_BOUND: f64 = 1.2;
 const BELOW_THE_BOUND: f64 = 0.8;
-/// Not met: the DAQ's start, whose σ is 0.72 of the bound (measured 2026-12-22), held
-/// here at today's value and named as the shortfall, not the target. Traced so far: not
-/// the noise model (at the fit's parameters the σ with the preset's noise is the same,
-/// 7.54e-5 s against 7.53e-5), but the record's first sample after the card's start,
-/// inside the twin's first physics step, where its prediction ramps from the rest to
-/// the step's end: with the start 0.25 ms earlier in the sensitivities, so that no
-/// sample of the fit's window falls inside that step, the start's σ is 9.8e-5 s (0.94 of
-/// the bound) and the interval's 1.15e-3 ms (0.99): that one sample carries two fifths
-/// of the twin's information on the start.
-const START_BELOW_THE_BOUND_SHORTFALL: f64 = 0.65;
 
 /// The σ are as small as the record allows, and no smaller: on the independent rig's
 /// record, each identifiable parameter's σ (every parameter fitted together) against
 /// the record's Cramér–Rao bound as the reference computes it without the twin
 /// (`make_bound.py`: MuJoCo's sensitivities at the truth, the record's exact noise, the
 /// AR(1) through the pole plus the codes' quantisation; `foreign_mixed6_bound.json`).
-/// Measured 2026-12-22: 0.72 (the start), 0.86–0.98 for the rest (the interval 0.88,
-/// the servo gain 0.90, the gyro biases 0.91–0.98), none above the bound: the issue's
-/// 1.5–1.9× above it is gone.
+/// Measured 2026-12-22: 0.91–1.02 (the interval 1.02, the start 1.00, the servo gain
+/// 0.92, the gyro biases 0.91–0.98). Before the twin read a sample between its physics
+/// steps on the pole's own curve (`imu::reading_within`) it drew a line between the
+/// steps' ends, steeper than the reading where it rises from the card's start, and the
+/// start's σ was 0.72 of the bound (the interval's 0.88): the record's one sample inside
+/// the first step carried two fifths of the twin's information on the start.
 #[test]
 fn on_the_independent_record_the_sigmas_are_its_cramer_rao_bound() {
     let (ident, _) = foreign_fit("foreign_mixed6_1khz.csv", "foreign_mixed6_truth.json");
@@ -763,12 +755,7 @@ fn on_the_independent_record_the_sigmas_are_its_cramer_rao_bound() {
             "{:<28} σ {:.3e} bound {b:.3e} ratio {ratio:.2}\n",
             e.key, e.sigma
         );
-        let floor = if e.key == "command_start_in_record_s" {
-            START_BELOW_THE_BOUND_SHORTFALL
-        } else {
-            BELOW_THE_BOUND
-        };
-        if !(floor..=ABOVE_THE_BOUND).contains(&ratio) {
+        if !(BELOW_THE_BOUND..=ABOVE_THE_BOUND).contains(&ratio) {
             outside.push(e.key);
         }
     }

@@ -215,30 +215,45 @@ impl<'a> Problem<'a> {
             state.settle(&spec, &f, &w, dt);
             rest = reading(imu::sample(&spec, &mut state.clone(), &f, &w, dt));
         }
-        let steps: Vec<[f64; 6]> = std::iter::once(rest)
-            .chain(motion.iter().map(|plate| {
-                let (f, w) = spec.sensed(plate, &gravity);
-                let jump = spec.sensed_jump(plate);
-                reading(imu::sample_across(&spec, &mut state, &f, &w, jump, dt))
-            }))
-            .collect();
-        let n = steps.len();
-        // Row 0 is the rest at the card's start, row k + 1 the end of step k: a sample
-        // in the first step lies between them (it was held at the first step's end,
-        // which put the moving reading on the record's last sample at rest and pulled
-        // the fitted start 0.46 ms early on an independent rig's record).
-        std::array::from_fn(|c| {
-            times_s
-                .iter()
-                .map(|&t| {
-                    let x = ((t - theta[TIME_OFFSET]) / dt).clamp(0.0, (n - 1) as f64);
-                    let k = (x.floor() as usize).min(n.saturating_sub(2));
-                    let u = x - k as f64;
-                    let (a, b) = (steps[k][c], steps[(k + 1).min(n - 1)][c]);
-                    a + u * (b - a)
-                })
-                .collect()
-        })
+        // Each sample at its place among the steps: at or before the card's start the
+        // rest, within a step the pole's own curve from the step's start
+        // ([`imu::reading_within`]; the first step rises from the rest at the card's
+        // start: held at the first step's end it put the moving reading on the
+        // record's last sample at rest and pulled the fitted start 0.46 ms early on an
+        // independent rig's record, and drawn as a line it gave the fit a tenth more
+        // slope there than the reading has), after the last step held.
+        let at = |t: f64| (t - theta[TIME_OFFSET]) / dt;
+        let mut order: Vec<usize> = (0..times_s.len()).collect();
+        order.sort_by(|&a, &b| times_s[a].total_cmp(&times_s[b]));
+        let mut out: [Vec<f64>; 6] = std::array::from_fn(|_| vec![0.0; times_s.len()]);
+        let mut put = |i: usize, r: &[f64; 6]| {
+            for c in 0..6 {
+                out[c][i] = r[c];
+            }
+        };
+        let (mut next, mut last) = (0, rest);
+        for (k, plate) in motion.iter().enumerate() {
+            let (f, w) = spec.sensed(plate, &gravity);
+            let jump = spec.sensed_jump(plate);
+            while let Some(&i) = order.get(next) {
+                let x = at(times_s[i]) - k as f64;
+                if x >= 1.0 {
+                    break;
+                }
+                let r = if x <= 0.0 {
+                    last
+                } else {
+                    imu::reading_within(&spec, &state, &f, &w, jump, dt, x)
+                };
+                put(i, &r);
+                next += 1;
+            }
+            last = reading(imu::sample_across(&spec, &mut state, &f, &w, jump, dt));
+        }
+        for &i in &order[next..] {
+            put(i, &last);
+        }
+        out
     }
 
     /// The record less the twin, per channel (not whitened).

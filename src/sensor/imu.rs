@@ -394,6 +394,68 @@ pub fn sample_across(
     }
 }
 
+/// What the sensor reads (m/s², rad/s) at the fraction `u` (0 < u ≤ 1) into the step that
+/// [`sample_across`] would take from `state` with the same input, the state not
+/// advanced: the pole integrated exactly over the first u·dt of the step's input (the
+/// line from the last step's end toward this one's, and the jump from its instant), so
+/// that a sample between physics steps reads the filter's own curve, not a line
+/// between its step ends (which, across the card's start, where the reading rises on
+/// the pole's 3 ms from a jump of the feed-forward, is steeper than the reading by a
+/// tenth at the step's end and gives a fit a tenth more slope to time it by). Without
+/// the noise or the bias walk's step: for the noiseless sensor a fit reads.
+pub fn reading_within(
+    spec: &ImuSpec,
+    state: &ImuState,
+    specific_force: &Vector3<f64>,
+    rate: &Vector3<f64>,
+    jump: Option<(f64, Vector3<f64>)>,
+    dt_s: f64,
+    u: f64,
+) -> [f64; 6] {
+    let lsb = 2.0 * spec.daq.range_v / (1u64 << spec.daq.bits) as f64;
+    let half = (1u64 << (spec.daq.bits - 1)) as f64;
+    let mut out = [0.0; 6];
+    for (k, (triad, input)) in [(&spec.accel, specific_force), (&spec.gyro, rate)]
+        .into_iter()
+        .enumerate()
+    {
+        let signal = triad.signal(input, &state.walk[k]);
+        let (x, tau, s) = (state.input[k], triad.time_constant_s(), u * dt_s);
+        let (mut step, mut rise) = (Vector3::zeros(), 0.0);
+        if let (0, Some((at_fraction, force))) = (k, jump) {
+            step = triad.signal(&force, &Vector3::zeros()) - triad.bias;
+            let after = s - at_fraction * dt_s;
+            if after > 0.0 {
+                rise = if tau > 0.0 {
+                    1.0 - (-after / tau).exp()
+                } else {
+                    1.0
+                };
+            }
+        }
+        // ∫₀ˢ e^{−(s−t)/τ}/τ (x + m t) dt = x (1 − e) + m (s − τ (1 − e)), m the line's slope.
+        let e = if tau > 0.0 { (-s / tau).exp() } else { 0.0 };
+        let slope = (signal - step - x) / dt_s;
+        let line = if tau > 0.0 { s - tau * (1.0 - e) } else { s };
+        let filtered = if state.started {
+            e * state.filter[k] + (1.0 - e) * x + slope * line + rise * step
+        } else {
+            signal
+        };
+        for axis in 0..3 {
+            let a = filtered[axis].clamp(-triad.range, triad.range);
+            let v = (triad.zero_v + triad.sensitivity_v * a).clamp(0.0, spec.supply_v);
+            let v = if spec.daq.quantise {
+                (v / lsb).round().clamp(-half, half - 1.0) * lsb
+            } else {
+                v
+            };
+            out[3 * k + axis] = (v - triad.zero_v) / triad.sensitivity_v;
+        }
+    }
+    out
+}
+
 /// One standard normal draw.
 fn normal(rng: &mut ChaCha8Rng) -> f64 {
     StandardNormal.sample(rng)
