@@ -22,8 +22,9 @@
 //! card at the fitted interval and every PD gain times the fitted scale; the noiseless
 //! sensor ([`crate::sensor::imu`]: no white noise, walk or quantisation) with the
 //! fitted mounting, biases and scale factors reads the plate at every physics step,
-//! and the reading at the record's sample `k` is that at command time t_k − τ, linear
-//! between steps and held at the ends. Only the interval and the gain re-run the
+//! and the reading at the record's sample `k` is that at command time t_k − τ: between
+//! steps the pole's own curve through the step (`imu::reading_within`), the rest before
+//! the card's start, held after the last step. Only the interval and the gain re-run the
 //! physics (cached by their value); the sensor's parameters re-read the stored motion.
 //! Cross-axis coupling and the filter stay as the preset assumes.
 //!
