@@ -28,7 +28,7 @@ fn identified(model: &RigModel, scenario: &Scenario) -> identify::Identification
     let data = compare::record_data(&channels, scenario).expect("record");
     let problem =
         Problem::new(model, scenario, scenario.profile.duration_s * 1.02 + 0.1).expect("problem");
-    identify::identify(&problem, &data, &c.search.best).expect("identifies")
+    identify::identify(&problem, &data, &c.search.best()).expect("identifies")
 }
 
 fn compare_benches(c: &mut Criterion) {

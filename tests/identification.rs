@@ -38,7 +38,7 @@ fn identified(record_file: &str, scenario: &str) -> (Identification, Scenario) {
     let data = compare::record_data(&channels, &s).unwrap();
     let problem = Problem::new(&model, &s, s.profile.duration_s * 1.02 + 0.1).unwrap();
     (
-        identify::identify(&problem, &data, &c.search.best).unwrap(),
+        identify::identify(&problem, &data, &c.search.best()).unwrap(),
         s,
     )
 }
@@ -502,7 +502,7 @@ fn foreign_fit_from(
     let c = compare::compare(&model, &s, &channels, 10.0).unwrap();
     let data = compare::record_data(&channels, &s).unwrap();
     let problem = Problem::new(&model, &s, s.profile.duration_s * 1.02 + 0.1).unwrap();
-    let from = start.map_or(c.search.best, |f| f(&c));
+    let from = start.map_or_else(|| c.search.best(), |f| f(&c));
     (identify::identify(&problem, &data, &from).unwrap(), t, c)
 }
 
@@ -593,7 +593,7 @@ fn on_the_independent_rigs_other_cards_and_servos_the_search_finds_the_clock() {
         eprintln!("{record}: {}\n{report}", c.search.sentence());
         assert!(failures.is_empty(), "{record}: {failures:?}\n{report}");
         if overlay == "linear_card.toml" {
-            let found_ms = c.search.best.interval_s * 1e3;
+            let found_ms = c.search.best().interval_s * 1e3;
             assert!(
                 (found_ms - truth_ms).abs() <= SEARCH_FINDS_MS,
                 "{}",

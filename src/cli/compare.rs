@@ -50,7 +50,7 @@ pub fn compare_cmd(
         scenario.profile.duration_s * stretch * 1.02 + 0.1,
     )
     .with_context(context)?;
-    let ident = identify::identify(&problem, &data, &c.search.best).with_context(context)?;
+    let ident = identify::identify(&problem, &data, &c.search.best()).with_context(context)?;
     // The fitted twin at the comparison's samples, for the files and figures.
     let overlap: Vec<f64> = c.rows.iter().map(|r| r.0 + c.offset_s).collect();
     let fitted = problem
@@ -252,7 +252,7 @@ fn compare_json(
             "search": {
                 "clocks": c.search.clocks,
                 "span_fraction": twin::identify::search::SPAN,
-                "start": minimum_json(&c.search.best),
+                "start": minimum_json(&c.search.best()),
                 "minima": c.search.minima.iter().map(minimum_json).collect::<Vec<_>>(),
                 "chi2_spread": c.search.chi2_spread,
                 "close": c.search.close().iter().map(minimum_json).collect::<Vec<_>>(),

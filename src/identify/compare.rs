@@ -139,14 +139,23 @@ pub fn record_data(
 }
 
 /// A twin channel at any command time: linear between its samples, held at its ends.
-struct Signal<'a> {
-    rows: &'a [Row],
-    first_s: f64,
-    interval_s: f64,
+pub(super) struct Signal<'a> {
+    pub(super) rows: &'a [Row],
+    pub(super) first_s: f64,
+    pub(super) interval_s: f64,
 }
 
-impl Signal<'_> {
-    fn at(&self, t: f64, pick: impl Fn(&Row) -> f64) -> f64 {
+impl<'a> Signal<'a> {
+    /// The prediction `rows` (uniform in time, at least two).
+    pub(super) fn new(rows: &'a [Row]) -> Self {
+        Self {
+            rows,
+            first_s: rows[0].time_s,
+            interval_s: rows[1].time_s - rows[0].time_s,
+        }
+    }
+
+    pub(super) fn at(&self, t: f64, pick: impl Fn(&Row) -> f64) -> f64 {
         let n = self.rows.len();
         let x = ((t - self.first_s) / self.interval_s).clamp(0.0, (n - 1) as f64);
         let k = (x.floor() as usize).min(n.saturating_sub(2));
@@ -197,11 +206,7 @@ pub fn compare(
             "the twin's prediction has fewer than 2 samples".into(),
         ));
     }
-    let twin = Signal {
-        rows,
-        first_s: rows[0].time_s,
-        interval_s: rows[1].time_s - rows[0].time_s,
-    };
+    let twin = Signal::new(rows);
     let offset_s = offset_of(record, scenario, rows)?;
     let n = values[0].len();
     let dt = record.interval_s;
@@ -356,11 +361,7 @@ pub fn offset_of(
             "the record has {n} sample(s); expected the whole move recorded"
         )));
     }
-    let twin = Signal {
-        rows,
-        first_s: rows[0].time_s,
-        interval_s: rows[1].time_s - rows[0].time_s,
-    };
+    let twin = Signal::new(rows);
     let dt = record.interval_s;
     let times: Vec<f64> = (0..n).map(|k| record.start_s + k as f64 * dt).collect();
     // A channel whose prediction hardly moves (a gyro in a pure translation) weighs

@@ -15,6 +15,7 @@
 //! where their χ² differ by less than χ²'s own spread, √(2 m) for m residual samples:
 //! the record cannot tell them apart, and the fit is started from the best.
 
+use super::compare::Signal;
 use super::noise::predicted_noise;
 use crate::scenario::Scenario;
 use crate::study::{Row, StudyError};
@@ -44,9 +45,8 @@ pub struct Minimum {
 /// What the search found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClockSearch {
-    /// Where the fit starts: the least χ², refined.
-    pub best: Minimum,
-    /// Every local minimum over the grid of clocks, the least first.
+    /// Every local minimum over the grid of clocks, the least first (refined: where
+    /// the fit starts).
     pub minima: Vec<Minimum>,
     /// χ²'s own spread, √(2 m): minima closer than this are not told apart.
     pub chi2_spread: f64,
@@ -55,6 +55,11 @@ pub struct ClockSearch {
 }
 
 impl ClockSearch {
+    /// Where the fit starts: the least χ², refined (the first of the minima).
+    pub fn best(&self) -> Minimum {
+        self.minima[0]
+    }
+
     /// The minima other than the best whose χ² is within [`ClockSearch::chi2_spread`]
     /// of it.
     pub fn close(&self) -> Vec<Minimum> {
@@ -65,9 +70,7 @@ impl ClockSearch {
             .copied()
             .collect()
     }
-}
 
-impl ClockSearch {
     /// What the search says: where the fit starts, and the minima it cannot tell apart.
     pub fn sentence(&self) -> String {
         let at = |m: &Minimum| {
@@ -82,7 +85,7 @@ impl ClockSearch {
             "the card's clock searched over {} clocks (±{} %): the fit starts at {}",
             self.clocks,
             SPAN * 100.0,
-            at(&self.best)
+            at(&self.best())
         );
         let close = self.close();
         if !close.is_empty() {
@@ -101,37 +104,23 @@ impl ClockSearch {
 struct Stretched<'a> {
     values: &'a [Vec<f64>],
     times: &'a [f64],
-    rows: &'a [Row],
+    twin: Signal<'a>,
     sigma: [f64; 6],
     assumed_s: f64,
 }
 
 impl Stretched<'_> {
-    /// The prediction's channel `c` at command time `t`: linear between samples, held
-    /// at the ends.
-    fn twin(&self, c: usize, t: f64) -> f64 {
-        let (first, dt) = (
-            self.rows[0].time_s,
-            self.rows[1].time_s - self.rows[0].time_s,
-        );
-        let n = self.rows.len();
-        let x = ((t - first) / dt).clamp(0.0, (n - 1) as f64);
-        let k = (x.floor() as usize).min(n - 2);
-        let u = x - k as f64;
-        self.rows[k].recorded[c] * (1.0 - u) + self.rows[k + 1].recorded[c] * u
-    }
-
     /// χ² at clock `interval_s` and start `offset_s` over every `every`-th sample,
     /// scaled to the whole record.
     fn chi2(&self, interval_s: f64, offset_s: f64, every: usize) -> f64 {
         let stretch = self.assumed_s / interval_s;
-        let kept: Vec<usize> = (0..self.times.len()).step_by(every).collect();
         (0..6)
             .map(|c| {
-                let r: Vec<f64> = kept
-                    .iter()
-                    .map(|&k| {
-                        self.values[c][k] - self.twin(c, (self.times[k] - offset_s) * stretch)
+                let r: Vec<f64> = (0..self.times.len())
+                    .step_by(every)
+                    .map(|k| {
+                        let t = (self.times[k] - offset_s) * stretch;
+                        self.values[c][k] - self.twin.at(t, |row| row.recorded[c])
                     })
                     .collect();
                 let mean = r.iter().sum::<f64>() / r.len() as f64;
@@ -194,7 +183,7 @@ pub fn clock(
     let s = Stretched {
         values,
         times,
-        rows,
+        twin: Signal::new(rows),
         sigma,
         assumed_s: assumed_interval_s,
     };
@@ -245,7 +234,6 @@ pub fn clock(
     found.sort_by(|a, b| a.chi2.total_cmp(&b.chi2));
     let samples = 6 * times.len();
     Ok(ClockSearch {
-        best: found[0],
         minima: found,
         chi2_spread: (2.0 * samples as f64).sqrt(),
         clocks: grid.len(),

@@ -177,8 +177,7 @@ pub fn correction(
     // drive can follow, and the end, where the record stops).
     let last = times_s.last().copied().unwrap_or(0.0);
     let ends = |t: f64| fade(t - times_s[0]) * fade(last - t);
-    let prepared = |x: &mut dyn Iterator<Item = f64>| -> Vec<f64> {
-        let x: Vec<f64> = x.collect();
+    let prepared = |x: Vec<f64>| -> Vec<f64> {
         let mean = x.iter().sum::<f64>() / n.max(1) as f64;
         x.iter()
             .zip(times_s)
@@ -186,7 +185,7 @@ pub fn correction(
             .collect()
     };
     let columns: Vec<Vec<f64>> = (0..6)
-        .map(|c| prepared(&mut error.iter().map(|e| e[c])))
+        .map(|c| prepared(error.iter().map(|e| e[c]).collect()))
         .collect();
     let world = |first: usize| -> Vec<Vec<f64>> {
         let v: Vec<Vector3<f64>> = (0..n)
@@ -234,10 +233,7 @@ pub fn correction(
     let pose_change = if joints.is_empty() {
         pose_change
     } else {
-        let logged: Vec<Vec<f64>> = joints
-            .iter()
-            .map(|j| prepared(&mut j.error.iter().copied()))
-            .collect();
+        let logged: Vec<Vec<f64>> = joints.iter().map(|j| prepared(j.error.clone())).collect();
         let logged = each(&logged, dt, band, |_| Complex::new(1.0, 0.0));
         let v: Vec<Vector6<f64>> = (0..n)
             .map(|k| {

@@ -343,11 +343,12 @@ fn learn(
     let zero = vec![[0.0; 6]; predicted.len()];
     let encoders = change(|p| &p.encoders);
     // (mean, RMS about it) over the comparison's window.
-    let spread = |x: &mut dyn Iterator<Item = f64>| -> (f64, f64) {
+    let spread = |x: &[f64]| -> (f64, f64) {
         let x: Vec<f64> = x
+            .iter()
             .zip(&within)
             .filter(|(_, keep)| **keep)
-            .map(|(v, _)| v)
+            .map(|(v, _)| *v)
             .collect();
         let mean = x.iter().sum::<f64>() / x.len().max(1) as f64;
         (mean, study::rms(x.iter().map(|v| v - mean)))
@@ -355,13 +356,18 @@ fn learn(
     let joints = joints
         .iter()
         .map(|j| {
-            let (error_mean, error_rms) = spread(&mut j.error.iter().copied());
-            let after = j.error.iter().zip(&encoders).map(|(e, d)| e - d[j.joint]);
+            let (error_mean, error_rms) = spread(&j.error);
+            let after: Vec<f64> = j
+                .error
+                .iter()
+                .zip(&encoders)
+                .map(|(e, d)| e - d[j.joint])
+                .collect();
             JointRow {
                 joint: j.joint,
                 error_mean,
                 error_rms,
-                predicted_error_rms: spread(&mut after.into_iter()).1,
+                predicted_error_rms: spread(&after).1,
             }
         })
         .collect();

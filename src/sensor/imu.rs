@@ -330,7 +330,6 @@ pub fn sample_across(
     jump: Option<(f64, Vector3<f64>)>,
     dt_s: f64,
 ) -> ImuSample {
-    let lsb = 2.0 * spec.daq.range_v / (1u64 << spec.daq.bits) as f64;
     let mut volts = [0.0; 6];
     let mut recorded = [Vector3::zeros(); 2];
     for (k, (triad, input)) in [(&spec.accel, specific_force), (&spec.gyro, rate)]
@@ -360,28 +359,16 @@ pub fn sample_across(
                 0.0
             };
             state.filter[k] = e * state.filter[k] + (1.0 - c) * signal + (c - e) * state.input[k];
-            if let (0, Some((at_fraction, force))) = (k, jump) {
-                // The jump passes the scale factor and cross-axis; the bias is continuous.
-                let step = triad.signal(&force, &Vector3::zeros()) - triad.bias;
-                let rise = if tau > 0.0 {
-                    1.0 - (-(1.0 - at_fraction) * dt_s / tau).exp()
-                } else {
-                    1.0
-                };
+            if k == 0
+                && let Some((step, rise)) = jumped(triad, jump, dt_s, 1.0)
+            {
                 state.filter[k] += (rise - (1.0 - c)) * step;
             }
         }
         state.input[k] = signal;
         let analog_out = state.filter[k] + state.noise[k];
         for axis in 0..3 {
-            let x = analog_out[axis].clamp(-triad.range, triad.range);
-            let v = (triad.zero_v + triad.sensitivity_v * x).clamp(0.0, spec.supply_v);
-            let half = (1u64 << (spec.daq.bits - 1)) as f64;
-            let v_daq = if spec.daq.quantise {
-                (v / lsb).round().clamp(-half, half - 1.0) * lsb
-            } else {
-                v
-            };
+            let v_daq = daq_volts(spec, triad, analog_out[axis]);
             volts[3 * k + axis] = v_daq;
             recorded[k][axis] = (v_daq - triad.zero_v) / triad.sensitivity_v;
         }
@@ -412,8 +399,6 @@ pub fn reading_within(
     dt_s: f64,
     u: f64,
 ) -> [f64; 6] {
-    let lsb = 2.0 * spec.daq.range_v / (1u64 << spec.daq.bits) as f64;
-    let half = (1u64 << (spec.daq.bits - 1)) as f64;
     let mut out = [0.0; 6];
     for (k, (triad, input)) in [(&spec.accel, specific_force), (&spec.gyro, rate)]
         .into_iter()
@@ -421,18 +406,10 @@ pub fn reading_within(
     {
         let signal = triad.signal(input, &state.walk[k]);
         let (x, tau, s) = (state.input[k], triad.time_constant_s(), u * dt_s);
-        let (mut step, mut rise) = (Vector3::zeros(), 0.0);
-        if let (0, Some((at_fraction, force))) = (k, jump) {
-            step = triad.signal(&force, &Vector3::zeros()) - triad.bias;
-            let after = s - at_fraction * dt_s;
-            if after > 0.0 {
-                rise = if tau > 0.0 {
-                    1.0 - (-after / tau).exp()
-                } else {
-                    1.0
-                };
-            }
-        }
+        let (step, rise) = match (k, jumped(triad, jump, dt_s, u)) {
+            (0, Some(jumped)) => jumped,
+            _ => (Vector3::zeros(), 0.0),
+        };
         // ∫₀ˢ e^{−(s−t)/τ}/τ (x + m t) dt = x (1 − e) + m (s − τ (1 − e)), m the line's slope.
         let e = if tau > 0.0 { (-s / tau).exp() } else { 0.0 };
         let slope = (signal - step - x) / dt_s;
@@ -443,17 +420,47 @@ pub fn reading_within(
             signal
         };
         for axis in 0..3 {
-            let a = filtered[axis].clamp(-triad.range, triad.range);
-            let v = (triad.zero_v + triad.sensitivity_v * a).clamp(0.0, spec.supply_v);
-            let v = if spec.daq.quantise {
-                (v / lsb).round().clamp(-half, half - 1.0) * lsb
-            } else {
-                v
-            };
+            let v = daq_volts(spec, triad, filtered[axis]);
             out[3 * k + axis] = (v - triad.zero_v) / triad.sensitivity_v;
         }
     }
     out
+}
+
+/// The step of a specific-force `jump` at the fraction `jump.0` of a step of `dt_s`
+/// through `triad` (the scale factor and cross-axis; the bias is continuous), and how
+/// far the pole has risen toward it at the fraction `u` of the step (0 before the jump).
+fn jumped(
+    triad: &TriadSpec,
+    jump: Option<(f64, Vector3<f64>)>,
+    dt_s: f64,
+    u: f64,
+) -> Option<(Vector3<f64>, f64)> {
+    let (at_fraction, force) = jump?;
+    let step = triad.signal(&force, &Vector3::zeros()) - triad.bias;
+    let (after, tau) = ((u - at_fraction) * dt_s, triad.time_constant_s());
+    let rise = if after <= 0.0 {
+        0.0
+    } else if tau > 0.0 {
+        1.0 - (-after / tau).exp()
+    } else {
+        1.0
+    };
+    Some((step, rise))
+}
+
+/// The DAQ's voltage of the triad's analog output `x` (its range and the supply
+/// clipping it, the converter's codes where it quantises).
+fn daq_volts(spec: &ImuSpec, triad: &TriadSpec, x: f64) -> f64 {
+    let x = x.clamp(-triad.range, triad.range);
+    let v = (triad.zero_v + triad.sensitivity_v * x).clamp(0.0, spec.supply_v);
+    if spec.daq.quantise {
+        let lsb = 2.0 * spec.daq.range_v / (1u64 << spec.daq.bits) as f64;
+        let half = (1u64 << (spec.daq.bits - 1)) as f64;
+        (v / lsb).round().clamp(-half, half - 1.0) * lsb
+    } else {
+        v
+    }
 }
 
 /// One standard normal draw.
