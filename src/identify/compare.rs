@@ -22,6 +22,7 @@
 //!    against eq. 6.2 / 6.1 as the thesis compared (the record less its own reading at
 //!    rest before the move, or the twin's static reading without one).
 
+use super::search::Signal;
 use crate::model::RigModel;
 use crate::record::{SensorChannels, Units};
 use crate::scenario::Scenario;
@@ -136,34 +137,6 @@ pub fn record_data(
             .collect(),
         values: std::array::from_fn(|c| values[c].clone()),
     })
-}
-
-/// A twin channel at any command time: linear between its samples, held at its ends.
-pub(super) struct Signal<'a> {
-    pub(super) rows: &'a [Row],
-    pub(super) first_s: f64,
-    pub(super) interval_s: f64,
-}
-
-impl<'a> Signal<'a> {
-    /// The prediction `rows` (uniform in time, at least two).
-    pub(super) fn new(rows: &'a [Row]) -> Self {
-        Self {
-            rows,
-            first_s: rows[0].time_s,
-            interval_s: rows[1].time_s - rows[0].time_s,
-        }
-    }
-
-    pub(super) fn at(&self, t: f64, pick: impl Fn(&Row) -> f64) -> f64 {
-        let n = self.rows.len();
-        let x = ((t - self.first_s) / self.interval_s).clamp(0.0, (n - 1) as f64);
-        let k = (x.floor() as usize).min(n.saturating_sub(2));
-        let u = x - k as f64;
-        let a = pick(&self.rows[k]);
-        let b = pick(&self.rows[(k + 1).min(n - 1)]);
-        a + u * (b - a)
-    }
 }
 
 /// The alignment's cost at offset `tau`: per channel the variance of the residual over

@@ -15,7 +15,6 @@
 //! where their χ² differ by less than χ²'s own spread, √(2 m) for m residual samples:
 //! the record cannot tell them apart, and the fit is started from the best.
 
-use super::compare::Signal;
 use super::noise::predicted_noise;
 use crate::scenario::Scenario;
 use crate::study::{Row, StudyError};
@@ -238,4 +237,32 @@ pub fn clock(
         chi2_spread: (2.0 * samples as f64).sqrt(),
         clocks: grid.len(),
     })
+}
+
+/// A twin channel at any command time: linear between its samples, held at its ends.
+pub(super) struct Signal<'a> {
+    pub(super) rows: &'a [Row],
+    pub(super) first_s: f64,
+    pub(super) interval_s: f64,
+}
+
+impl<'a> Signal<'a> {
+    /// The prediction `rows` (uniform in time, at least two).
+    pub(super) fn new(rows: &'a [Row]) -> Self {
+        Self {
+            rows,
+            first_s: rows[0].time_s,
+            interval_s: rows[1].time_s - rows[0].time_s,
+        }
+    }
+
+    pub(super) fn at(&self, t: f64, pick: impl Fn(&Row) -> f64) -> f64 {
+        let n = self.rows.len();
+        let x = ((t - self.first_s) / self.interval_s).clamp(0.0, (n - 1) as f64);
+        let k = (x.floor() as usize).min(n.saturating_sub(2));
+        let u = x - k as f64;
+        let a = pick(&self.rows[k]);
+        let b = pick(&self.rows[(k + 1).min(n - 1)]);
+        a + u * (b - a)
+    }
 }

@@ -342,25 +342,39 @@ fn learn(
         .collect();
     let zero = vec![[0.0; 6]; predicted.len()];
     let encoders = change(|p| &p.encoders);
+    let joints = joint_rows(joints, &encoders, &within);
+    Ok(Learned {
+        drive: next,
+        table: next_table,
+        cut_s,
+        predicted_error_rms: rms_by_axis(&predicted, &zero, &within),
+        joints,
+        played,
+    })
+}
+
+/// Each logged joint's error (mean, RMS) over the comparison's window `within`, and its
+/// RMS predicted once the next drive changes the encoders by `encoders`.
+fn joint_rows(joints: &[JointError], encoders: &[[f64; 6]], within: &[bool]) -> Vec<JointRow> {
     // (mean, RMS about it) over the comparison's window.
     let spread = |x: &[f64]| -> (f64, f64) {
         let x: Vec<f64> = x
             .iter()
-            .zip(&within)
+            .zip(within)
             .filter(|(_, keep)| **keep)
             .map(|(v, _)| *v)
             .collect();
         let mean = x.iter().sum::<f64>() / x.len().max(1) as f64;
         (mean, study::rms(x.iter().map(|v| v - mean)))
     };
-    let joints = joints
+    joints
         .iter()
         .map(|j| {
             let (error_mean, error_rms) = spread(&j.error);
             let after: Vec<f64> = j
                 .error
                 .iter()
-                .zip(&encoders)
+                .zip(encoders)
                 .map(|(e, d)| e - d[j.joint])
                 .collect();
             JointRow {
@@ -370,15 +384,7 @@ fn learn(
                 predicted_error_rms: spread(&after).1,
             }
         })
-        .collect();
-    Ok(Learned {
-        drive: next,
-        table: next_table,
-        cut_s,
-        predicted_error_rms: rms_by_axis(&predicted, &zero, &within),
-        joints,
-        played,
-    })
+        .collect()
 }
 
 /// Runs `iterations` of drive iteration of `scenario` (the model) on `plant` (the same
