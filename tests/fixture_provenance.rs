@@ -2,7 +2,8 @@
 //! tables the MuJoCo references play are `twin export` of their scenarios byte for byte;
 //! the hardware-record fixtures' move (`tests/fixtures/records/make_records.py`) is what
 //! the twin's DAQ writes today for the rig copies, code for code. A change to the twin's
-//! physics or sensor fails here until the fixtures are written again.
+//! physics or sensor fails here until the fixtures are written again. The rig with
+//! friction is today's rig with friction added.
 
 mod common;
 
@@ -44,6 +45,22 @@ fn the_set_point_tables_the_references_play_are_todays_export() {
             "{table} is not `twin export {scenario}` today: regenerate it and the reference that plays it"
         );
     }
+}
+
+/// The rig with friction the references play is the SP-100D of `models/sp100d.urdf`
+/// today, with a `<dynamics>` on each of its six actuated joints and nothing else
+/// changed (`tests/reference/mujoco/make_cards.py`).
+#[test]
+fn the_rig_with_friction_is_todays_rig_with_friction_added() {
+    let read = |path: &str| std::fs::read_to_string(common::repo_path(path)).unwrap();
+    let with = read("tests/reference/mujoco/sp100d_friction.urdf");
+    let added: Vec<&str> = with.lines().filter(|l| l.contains("<dynamics")).collect();
+    let rest: Vec<&str> = with.lines().filter(|l| !l.contains("<dynamics")).collect();
+    assert_eq!(added.len(), 6, "{added:?}");
+    assert!(
+        rest == read("models/sp100d.urdf").lines().collect::<Vec<_>>(),
+        "sp100d_friction.urdf is not today's models/sp100d.urdf with friction: regenerate it and the references that play it"
+    );
 }
 
 /// The six voltage columns of a CSV, per row.

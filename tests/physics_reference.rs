@@ -339,6 +339,8 @@ const CORNER_ACCEL_SHORTFALL_M_S2: f64 = 8.5e-3;
 /// scenario, and the card and servos the reference played.
 struct CardCase {
     file: &'static str,
+    /// The rig's URDF, from the repository's root.
+    urdf: &'static str,
     /// The accelerometer's bound: the target, or the shortfall still reached.
     accel_rms_m_s2: f64,
     scenario: &'static str,
@@ -351,7 +353,7 @@ struct CardCase {
 /// scale, cross-axis or codes), one row per 1 ms tick from the card's start, and the
 /// card's last point (s).
 fn twin_sensor_record(case: &CardCase, dt_s: f64) -> (Vec<(f64, [f64; 6])>, f64) {
-    let model = RigModel::load(root().join("models/sp100d.urdf")).unwrap();
+    let model = RigModel::load(root().join(case.urdf)).unwrap();
     let mut scenario = Scenario::load(root().join(case.scenario)).unwrap();
     scenario.controller.interpolation = case.interpolation;
     scenario.controller.actual_interval_s = case.actual_interval_s;
@@ -447,8 +449,9 @@ fn worst_windows(
     })
 }
 
-const CARD_CASES: [CardCase; 4] = [
+const CARD_CASES: [CardCase; 5] = [
     CardCase {
+        urdf: "models/sp100d.urdf",
         file: "cards_mixed6_cubic_soft.csv",
         accel_rms_m_s2: CORNER_ACCEL_RMS_M_S2,
         scenario: "scenarios/mixed6.toml",
@@ -457,6 +460,7 @@ const CARD_CASES: [CardCase; 4] = [
         gain_scale: 0.8,
     },
     CardCase {
+        urdf: "models/sp100d.urdf",
         file: "cards_mixed6_linear_stiff.csv",
         accel_rms_m_s2: CORNER_ACCEL_SHORTFALL_M_S2,
         scenario: "scenarios/mixed6.toml",
@@ -465,6 +469,7 @@ const CARD_CASES: [CardCase; 4] = [
         gain_scale: 1.1,
     },
     CardCase {
+        urdf: "models/sp100d.urdf",
         file: "cards_mixed6_c2_soft.csv",
         accel_rms_m_s2: CORNER_ACCEL_RMS_M_S2,
         scenario: "scenarios/mixed6.toml",
@@ -473,6 +478,7 @@ const CARD_CASES: [CardCase; 4] = [
         gain_scale: 0.8,
     },
     CardCase {
+        urdf: "models/sp100d.urdf",
         file: "cards_identify_cubic_stiff.csv",
         accel_rms_m_s2: CORNER_ACCEL_SHORTFALL_M_S2,
         scenario: "scenarios/identify_mixed6.toml",
@@ -480,7 +486,72 @@ const CARD_CASES: [CardCase; 4] = [
         actual_interval_s: 10.12e-3,
         gain_scale: 1.1,
     },
+    FRICTION_CASE,
 ];
+
+/// The rig with joint friction (`make_cards.py`'s `sp100d_friction.urdf`: Coulomb and
+/// viscous friction on the six actuated joints, about 3 % of the test's peak efforts),
+/// against MuJoCo's frictionloss and joint damping (issue #25 item 5).
+const FRICTION_CASE: CardCase = CardCase {
+    urdf: "tests/reference/mujoco/sp100d_friction.urdf",
+    file: "cards_mixed6_cubic_friction.csv",
+    accel_rms_m_s2: FRICTION_ACCEL_SHORTFALL_M_S2,
+    scenario: "scenarios/mixed6.toml",
+    interpolation: twin::pipeline::card::Interpolation::Cubic,
+    actual_interval_s: 10.12e-3,
+    gain_scale: 0.8,
+};
+
+/// The shortfall on the rig with friction at the default step, still to be closed
+/// (issue #25 item 5): a joint sticks or slips at the end of the twin's step, where
+/// MuJoCo's fall within it, so that the plate's acceleration jumps up to half a step
+/// early or late. Measured 7.4 / 7.0 / 31 mm/s² (az as the card stops at 1.91 s, where
+/// the friction moves the reading by 199 mm/s²), against [`CORNER_ACCEL_RMS_M_S2`].
+const FRICTION_ACCEL_SHORTFALL_M_S2: f64 = 3.2e-2;
+
+/// The rig with friction at an eighth of the default step: the friction's model is
+/// MuJoCo's, and what is left at the default step is when its events fall. Measured
+/// 1.3 / 1.6 / 6.2 mm/s².
+const FRICTION_CONVERGED_ACCEL_M_S2: f64 = 6.5e-3;
+
+/// What the friction moves the reading by, against what the twin with friction leaves:
+/// at least this many times, per accelerometer axis (measured 8.6 / 6.7 / 5.1).
+const FRICTION_EFFECT_OVER_SHORTFALL: f64 = 4.0;
+
+#[test]
+fn the_twin_with_friction_converges_to_the_reference_and_without_it_misses() {
+    // Issue #25 item 5: the URDF's `<dynamics friction damping>` on the actuated joints,
+    // simulated by rapier's velocity motors (Coulomb) and the joints' damping (viscous).
+    // At an eighth of the step the twin's record is within a few mm/s² of MuJoCo's
+    // frictionloss; the twin that leaves the friction out misses it many times further
+    // than the twin with it does at the default step.
+    let want = reference_sensor(FRICTION_CASE.file);
+    let dt = SimOptions::default().dt_s;
+    let (fine, last) = twin_sensor_record(&FRICTION_CASE, dt / 8.0);
+    let converged = worst_windows(&fine, &want, last);
+    let (with, _) = twin_sensor_record(&FRICTION_CASE, dt);
+    let left = worst_windows(&with, &want, last);
+    let frictionless = CardCase {
+        urdf: "models/sp100d.urdf",
+        ..FRICTION_CASE
+    };
+    let (without, _) = twin_sensor_record(&frictionless, dt);
+    let effect = worst_windows(&without, &want, last);
+    for c in 0..3 {
+        let ((fine, at), (left, _), (effect, _)) = (converged[c], left[c], effect[c]);
+        eprintln!(
+            "axis {c}: an eighth step {fine:.2e} at {at:.3} s, the step {left:.2e}, no friction {effect:.2e}"
+        );
+        assert!(
+            fine <= FRICTION_CONVERGED_ACCEL_M_S2,
+            "axis {c}: {fine:.2e} at {at:.3} s"
+        );
+        assert!(
+            effect >= FRICTION_EFFECT_OVER_SHORTFALL * left,
+            "axis {c}: without friction {effect:.2e}, with {left:.2e}"
+        );
+    }
+}
 
 #[test]
 fn the_twins_sensor_record_matches_the_reference_at_every_corner_of_the_card() {

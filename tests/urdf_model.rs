@@ -269,3 +269,47 @@ fn a_joint_of_the_wrong_type_is_refused_naming_the_joint_and_its_type() {
         assert!(err.contains("type"), "{err}");
     }
 }
+
+#[test]
+fn a_joints_dynamics_are_read_as_the_urdf_writes_them() {
+    // Issue #25 item 5: the URDF's standard `<dynamics damping friction>` (zero where
+    // absent, as URDF's default), read on the six actuated joints of the rig with
+    // friction the MuJoCo reference plays.
+    let with = RigModel::load(common::repo_path(
+        "tests/reference/mujoco/sp100d_friction.urdf",
+    ))
+    .unwrap();
+    let named =
+        |m: &RigModel, name: &str| m.joints.iter().find(|j| j.name == name).unwrap().dynamics;
+    let prismatic = named(&with, "leg1_prismatic");
+    assert_eq!((prismatic.friction, prismatic.damping), (1.5, 10.0));
+    let active = named(&with, "leg1_active");
+    assert_eq!((active.friction, active.damping), (0.15, 3.0));
+    assert!(!named(&with, "leg1_passive").any());
+    let without = RigModel::load(common::repo_path("models/sp100d.urdf")).unwrap();
+    assert!(without.joints.iter().all(|j| !j.dynamics.any()));
+}
+
+#[test]
+fn friction_the_twin_cannot_simulate_is_refused_naming_the_joint() {
+    let with = std::fs::read_to_string(common::repo_path(
+        "tests/reference/mujoco/sp100d_friction.urdf",
+    ))
+    .unwrap();
+    let negative = with.replacen("friction=\"1.5\"", "friction=\"-1.5\"", 1);
+    let err = refuse(&negative);
+    assert!(
+        err.contains("joint `leg1_prismatic`") && err.contains("-1.5") && err.contains("≥ 0"),
+        "{err}"
+    );
+    let passive = sp100d_text().replacen(
+        "<limit lower=\"-0.523598776\" upper=\"0.523598776\" effort=\"0\" velocity=\"3\"/>",
+        "<limit lower=\"-0.523598776\" upper=\"0.523598776\" effort=\"0\" velocity=\"3\"/><dynamics friction=\"0.2\"/>",
+        1,
+    );
+    let err = refuse(&passive);
+    assert!(
+        err.contains("joint `leg1_passive`") && err.contains("passive joint"),
+        "{err}"
+    );
+}

@@ -87,6 +87,28 @@ pub struct Joint {
     pub axis: Unit<Vector3<f64>>,
     /// Limits; `None` for fixed joints.
     pub limit: Option<JointLimit>,
+    /// Friction in the joint, from its URDF `<dynamics>` (zero where absent).
+    pub dynamics: JointDynamics,
+}
+
+/// A joint's friction, from its URDF `<dynamics damping friction>`: what resists the
+/// joint's motion besides its actuator. Coulomb in N or N·m, viscous in N·s/m or
+/// N·m·s/rad; both zero where the URDF declares none (URDF's default).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JointDynamics {
+    /// Coulomb friction (N or N·m): the force the joint's motion must overcome,
+    /// against its velocity, whatever its speed; at rest, up to this much holds it.
+    pub friction: f64,
+    /// Viscous damping (N·s/m or N·m·s/rad): a force against the velocity, in
+    /// proportion to it.
+    pub damping: f64,
+}
+
+impl JointDynamics {
+    /// Whether the joint has any friction.
+    pub fn any(&self) -> bool {
+        self.friction != 0.0 || self.damping != 0.0
+    }
 }
 
 /// A spherical loop closure: `point_on_rod_m` in the rod link and `point_on_plate_m`

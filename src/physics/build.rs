@@ -399,6 +399,7 @@ fn actuators(
                 prismatic,
                 effort: limit.effort,
                 velocity_limit: limit.velocity,
+                friction: j.dynamics,
             });
         }
     }

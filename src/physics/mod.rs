@@ -13,6 +13,10 @@
 //!   rod and its reaction on the housing at the same point, the revolute torque about
 //!   the active axis on the yoke (its reaction goes to the fixed base). So the applied
 //!   force is known, limited by the URDF effort, and reported.
+//! - An actuated joint's URDF `<dynamics>` friction acts in the joint: its viscous part
+//!   as the multibody joint's damping, its Coulomb part as a rapier velocity motor
+//!   toward rest with its force capped at the friction (sticking the joint while less
+//!   pushes it), and the plate's reading adds what the twin knows of both.
 //!
 //! `rapier`'s math is glam's; conversions to nalgebra happen at this module's edge.
 //!
@@ -32,8 +36,8 @@ use rapier3d_f64::prelude::*;
 
 pub use options::{SimOptions, SimulationToml};
 
-use crate::model::RigModel;
 use crate::model::kinematics::{self, Pose as PlatePose};
+use crate::model::{JointDynamics, RigModel};
 use crate::pipeline::card::Card;
 use crate::pipeline::feedforward;
 use crate::units::{pose_to_na, to_na};
@@ -108,7 +112,33 @@ struct Actuator {
     prismatic: bool,
     effort: f64,
     velocity_limit: f64,
+    /// The joint's friction (URDF `<dynamics>`).
+    friction: JointDynamics,
 }
+
+/// The damping of the velocity motor that holds a joint's Coulomb friction (rapier's
+/// acceleration-based motor, 1/s): its constraint's compliance 1/(h D) is nil beside
+/// the joint's inverse inertia, so the joint sticks while less than the friction pushes
+/// it, as MuJoCo's frictionloss does.
+const COULOMB_MOTOR_DAMPING: f64 = 1e12;
+
+impl Actuator {
+    /// The joint's friction the twin knows the force of at velocity `v` (N, N·m): the
+    /// viscous −b v, and the Coulomb −F sign(v) while the joint slides (sticking, the
+    /// Coulomb force is what holds it, carried with the plate's other accelerations).
+    fn friction_at(&self, v: f64) -> f64 {
+        let JointDynamics { friction, damping } = self.friction;
+        let sliding = if v.abs() > SLIDING_SPEED_OF_LIMIT * self.velocity_limit {
+            -friction * v.signum()
+        } else {
+            0.0
+        };
+        sliding - damping * v
+    }
+}
+
+/// A joint faster than this fraction of its velocity limit slides.
+const SLIDING_SPEED_OF_LIMIT: f64 = 1e-6;
 
 /// What one step reports.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -476,10 +506,11 @@ impl SimRig {
     /// One step as `drive` says, counted in [`steps_taken`].
     fn counted(&mut self, drive: Drive) -> Result<StepReport, PhysicsError> {
         STEPS_TAKEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        self.advance(drive)
+        self.advance(drive, true)
     }
 
-    fn advance(&mut self, drive: Drive) -> Result<StepReport, PhysicsError> {
+    /// One step as `drive` says, the joints' friction acting if `with_friction`.
+    fn advance(&mut self, drive: Drive, with_friction: bool) -> Result<StepReport, PhysicsError> {
         let dt = self.options.dt_s;
         let h = dt / self.options.solver_iterations as f64;
         let before = self.plate_velocity();
@@ -529,7 +560,15 @@ impl SimRig {
             } else {
                 (kp, kd)
             };
-            self.set_servo(&a, k, d, law.setpoint[c] + h * v);
+            let friction = if with_friction {
+                a.friction
+            } else {
+                JointDynamics::default()
+            };
+            self.set_servo(&a, k, d, friction.damping, law.setpoint[c] + h * v);
+            if a.friction.friction != 0.0 {
+                self.set_coulomb(&a, friction.friction);
+            }
             let force = explicit[c].unwrap_or(kd * law.rate[c] + law.feedforward[c]);
             self.apply_joint_force(&a, force);
         }
@@ -561,6 +600,14 @@ impl SimRig {
         self.last_start_velocity = Some(start.map(|(_, v)| v));
         report.effort = end_force;
         report.closure_gap_m = self.closure_gaps();
+        // What moves the plate is the actuators' efforts and the joints' friction.
+        let (mut mean_force, mut end_force) = (mean_force, end_force);
+        for (c, a) in self.actuators.iter().enumerate() {
+            if with_friction && a.friction.any() {
+                mean_force[c] += a.friction_at(0.5 * (start[c].1 + report.velocity[c]));
+                end_force[c] += a.friction_at(report.velocity[c]);
+            }
+        }
         report.plate = self.plate_motion_since(before, &mean_force, &end_force);
         if let Some((at_fraction, jump)) = jump {
             let accel = self.mobility * jump;
@@ -583,7 +630,9 @@ impl SimRig {
     /// armature: the damping is then Crank–Nicolson and the spring explicit (ωh ≈ 0.3
     /// on the lightest link alone). `rest` carries the explicit h v of the spring's
     /// h v⁺.
-    fn set_servo(&mut self, a: &Actuator, kp: f64, kd: f64, rest: f64) {
+    ///
+    /// The joint's `viscous` friction is added to the damping and kept backward Euler.
+    fn set_servo(&mut self, a: &Actuator, kp: f64, kd: f64, viscous: f64, rest: f64) {
         let h = self.options.dt_s / self.options.solver_iterations as f64;
         let axis = if a.prismatic { 0 } else { 3 };
         let (mb, link) = self
@@ -592,10 +641,33 @@ impl SimRig {
             .get_mut(a.multibody_joint)
             .expect("actuator joint");
         let dof = mb.link(link).expect("link").assembly_id();
-        mb.damping_mut()[dof] = kd;
+        mb.damping_mut()[dof] = kd + viscous;
         mb.armature_mut()[dof] = -(0.5 * h * kd + h * h * kp);
         if let Some(l) = mb.link_mut(link) {
             l.joint.set_spring(axis, kp, rest);
+        }
+    }
+
+    /// The joint's Coulomb friction as rapier's velocity motor toward rest, its force
+    /// at most `friction` (N, N·m): a constraint of rapier's solver with the closures',
+    /// sticking the joint while less pushes it and resisting by `friction` while it
+    /// slides.
+    fn set_coulomb(&mut self, a: &Actuator, friction: f64) {
+        let axis = if a.prismatic {
+            JointAxis::LinX
+        } else {
+            JointAxis::AngX
+        };
+        let (mb, link) = self
+            .world
+            .multibody_joints
+            .get_mut(a.multibody_joint)
+            .expect("actuator joint");
+        if let Some(l) = mb.link_mut(link) {
+            l.joint
+                .data
+                .set_motor_velocity(axis, 0.0, COULOMB_MOTOR_DAMPING)
+                .set_motor_max_force(axis, friction);
         }
     }
 
@@ -740,7 +812,7 @@ impl SimRig {
             let before = self.plate_velocity();
             let mut effort = [0.0; 6];
             effort[c] = 1.0;
-            self.advance(Drive::Effort(&effort))?;
+            self.advance(Drive::Effort(&effort), false)?;
             let after = self.plate_velocity();
             let change = (after.0 - before.0, after.1 - before.1);
             for k in 0..3 {

@@ -554,6 +554,27 @@ pub(super) fn leg_joints(
             }
         }
     }
+    // The simulation drives friction through the actuated joints only: a passive
+    // joint's would be silently lost.
+    let actuated: Vec<usize> = leg_trees
+        .iter()
+        .flat_map(|l| [l.active, l.prismatic])
+        .collect();
+    if let Some(j) = joints
+        .iter()
+        .enumerate()
+        .find(|(k, j)| j.dynamics.any() && !actuated.contains(k))
+        .map(|(_, j)| j)
+    {
+        return Err(src.invalid(
+            "joint",
+            &j.name,
+            format!(
+                "<dynamics friction=\"{}\" damping=\"{}\"> on a passive joint: the twin simulates the friction of the six actuated joints only; expected 0 or no <dynamics>",
+                j.dynamics.friction, j.dynamics.damping
+            ),
+        ));
+    }
     for (i, leg) in legs.iter().enumerate() {
         let mass = links[leg.rod_link].mass_kg;
         if mass <= 0.0 {

@@ -20,7 +20,7 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Unit, Vector3};
 
-use super::rig::{Joint, JointKind, JointLimit, Link, ModelError, RigModel};
+use super::rig::{Joint, JointDynamics, JointKind, JointLimit, Link, ModelError, RigModel};
 
 impl RigModel {
     /// Reads and validates a URDF file (see [`crate::model`] for the loop-closure convention).
@@ -260,6 +260,7 @@ fn joint(
             acceleration: l.acceleration,
         })
     };
+    let dynamics = dynamics_of(src, j)?;
     Ok(Joint {
         name: j.name.clone(),
         kind,
@@ -268,6 +269,28 @@ fn joint(
         parent_from_joint: isometry(o),
         axis,
         limit,
+        dynamics,
+    })
+}
+
+/// A joint's `<dynamics friction damping>`, zero where absent; both must be ≥ 0.
+fn dynamics_of(src: &Source, j: &urdf_rs::Joint) -> Result<JointDynamics, ModelError> {
+    let Some(d) = &j.dynamics else {
+        return Ok(JointDynamics::default());
+    };
+    if d.friction < 0.0 || d.damping < 0.0 {
+        return Err(src.invalid(
+            "joint",
+            &j.name,
+            format!(
+                "<dynamics friction=\"{}\" damping=\"{}\">: expected both ≥ 0",
+                d.friction, d.damping
+            ),
+        ));
+    }
+    Ok(JointDynamics {
+        friction: d.friction,
+        damping: d.damping,
     })
 }
 

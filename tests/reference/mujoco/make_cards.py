@@ -51,7 +51,33 @@ CASES = [
     ("cards_mixed6_linear_stiff.csv", "cards_mixed6_setpoints.csv", "linear", 10.12e-3, 1.1),
     ("cards_mixed6_c2_soft.csv", "cards_mixed6_setpoints.csv", "c2_cubic", 10.09e-3, 0.8),
     ("cards_identify_cubic_stiff.csv", "cards_identify_setpoints.csv", "cubic", 10.12e-3, 1.1),
+    ("cards_mixed6_cubic_friction.csv", "cards_mixed6_setpoints.csv", "cubic", 10.12e-3, 0.8,
+     "sp100d_friction.urdf"),
 ]
+# A rig with joint friction (issue #25 item 5): models/sp100d.urdf with a <dynamics> on
+# each actuated joint, Coulomb and viscous, about 3 % of the mixed test's peak efforts
+# (41 N on the legs, 3.0–6.0 N·m on the active joints, MuJoCo's run of the soft servos
+# prints them) and 2–3 % of the soft servos' damping.
+FRICTION_URDF = "sp100d_friction.urdf"
+FRICTION = {"prismatic": 'damping="10" friction="1.5"', "active": 'damping="3" friction="0.15"'}
+
+
+def write_friction_urdf():
+    """HERE/FRICTION_URDF: models/sp100d.urdf with FRICTION on the actuated joints."""
+    # After each actuated joint's <limit .../> line.
+    lines, joint = ref.URDF.read_text().splitlines(keepends=True), None
+    out = []
+    for line in lines:
+        out.append(line)
+        if line.strip().startswith("<joint "):
+            joint = line.split('name="')[1].split('"')[0]
+        kind = joint.split("_", 1)[1] if joint and joint.startswith("leg") and "_" in joint else None
+        if line.strip().startswith("<limit") and kind in FRICTION:
+            indent = line[: len(line) - len(line.lstrip())]
+            out.append(f"{indent}<dynamics {FRICTION[kind]}/>\n")
+    (HERE / FRICTION_URDF).write_text("".join(out))
+
+
 COLUMNS = ["time_s", "ax_m_s2", "ay_m_s2", "az_m_s2", "wx_rad_s", "wy_rad_s", "wz_rad_s"]
 
 
@@ -182,10 +208,11 @@ def main():
     ap.add_argument("--check", action="store_true", help="also run at 0.025 ms and compare")
     ap.add_argument("--only", help="run only the case whose file name contains this")
     args = ap.parse_args()
-    links, joints, balls = ref.parse_urdf(ref.URDF)
-    for name, table, kind, actual, scale in CASES:
+    write_friction_urdf()
+    for name, table, kind, actual, scale, *urdf in CASES:
         if args.only and args.only not in name:
             continue
+        links, joints, balls = ref.parse_urdf(HERE / urdf[0] if urdf else ref.URDF)
         interval, pts = ref.read_setpoints(HERE / table)
         card = Card(kind, actual, pts)
         rig = CardRig(links, joints, balls, ref.REF_DT, scale)
@@ -195,7 +222,8 @@ def main():
             for r in rows:
                 f.write(",".join(f"{v:.9g}" for v in r) + "\n")
         print(f"{name}: {kind} card of {len(pts)} points of {interval * 1e3:g} ms played at "
-              f"{actual * 1e3:g} ms, servos x{scale}: {len(rows)} ticks")
+              f"{actual * 1e3:g} ms, servos x{scale}: {len(rows)} ticks; peak efforts "
+              + " ".join(f"{v:.4g}" for v in rig.peak_effort))
         if args.check:
             fine = CardRig(links, joints, balls, ref.FINE_DT, scale).record(card, ref.FINE_DT)
             diff = np.abs(fine[:, 1:] - rows[:, 1:]).max(axis=0)

@@ -51,6 +51,9 @@ KP_REVOLUTE, KD_REVOLUTE = 12700.0, 140.0  # N·m/rad, N·m·s/rad
 # MuJoCo's maximum 0.9999 whatever the violation (hard as MuJoCo's soft constraints go).
 CONNECT_SOLREF = "0.0005 1"
 CONNECT_SOLIMP = "0.9999 0.9999 0.001 0.5 2"
+# Joint friction (MJCF frictionloss): a 0.1 ms time constant, twice the reference's step
+# (MuJoCo's least), the impedance as the closures'.
+FRICTION_SOLREF = "0.0001 1"
 
 SETTLE_S = 0.5
 RUN_S = 1.89
@@ -131,6 +134,11 @@ def parse_urdf(path):
             "rot": rot,
             "axis": vec(axis.get("xyz")) if axis is not None else np.array([1.0, 0, 0]),
             "effort": float(limit.get("effort")) if limit is not None else 0.0,
+            # <dynamics friction damping> (zero where absent): MuJoCo's frictionloss, a
+            # constraint (hard as its soft constraints go, FRICTION_SOLREF), and its
+            # joint damping.
+            "friction": float(dyn.get("friction", 0.0)) if (dyn := j.find("dynamics")) is not None else 0.0,
+            "damping": float(dyn.get("damping", 0.0)) if dyn is not None else 0.0,
         }
     balls = []
     for b in root.findall(f"{{{TWIN_NS}}}ball_constraint"):
@@ -199,7 +207,10 @@ def build_mjcf(links, joints, balls, dt, integrator, solref=CONNECT_SOLREF):
                 continue
             j = joints[jn]
             kind = {"revolute": "hinge", "continuous": "hinge", "prismatic": "slide"}[j["type"]]
-            jx = [f'<joint name="{jn}" type="{kind}" pos="0 0 0" axis="{fmt(j["axis"])}" damping="0" armature="0"/>']
+            friction = (f' frictionloss="{j["friction"]!r}" solreffriction="{FRICTION_SOLREF}"'
+                        f' solimpfriction="{CONNECT_SOLIMP}"' if j["friction"] else "")
+            jx = [f'<joint name="{jn}" type="{kind}" pos="0 0 0" axis="{fmt(j["axis"])}" '
+                  f'damping="{fmt([j["damping"]])}" armature="0"{friction}/>']
             out += body(j["child"], j["xyz"], j["rot"], jx, indent + 1)
         if link == "leg2_rod":
             jx = [f'<joint name="leg2_ball" type="ball" pos="{fmt(centre_plate)}" damping="0" armature="0"/>']
@@ -303,6 +314,7 @@ class Rig:
         self.spline = None  # None: hold self.hold with zero velocity
         self.saturated = np.zeros(6, dtype=int)
         self.last_effort = np.zeros(6)
+        self.peak_effort = np.zeros(6)  # the largest |f| of each servo so far
 
     def setpoint(self, d):
         """The set-point and its rate at d.time."""
@@ -320,6 +332,7 @@ class Rig:
             f = np.clip(f, -self.effort, self.effort)
         d.qfrc_applied[self.dadr] = f
         self.last_effort = f
+        self.peak_effort = np.maximum(self.peak_effort, np.abs(f))
 
     def closure_gaps(self):
         d = self.d
