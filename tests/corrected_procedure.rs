@@ -22,10 +22,11 @@ const RIG_SHARE_GYRO_RAD_S: f64 = 0.001;
 const SENSOR_OWN_WITHIN: f64 = 0.10;
 
 /// The budget sources that are the rig's, not the sensor's.
-const RIG_SOURCES: [Source; 5] = [
+const RIG_SOURCES: [Source; 6] = [
     Source::ContourClock,
     Source::ContourInterpolation,
     Source::ServoTracking,
+    Source::JointFriction,
     Source::GravityProjection,
     Source::LeverArm,
 ];

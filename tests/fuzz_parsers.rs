@@ -231,7 +231,7 @@ fn read(relative: &str) -> String {
 /// A scenario that parses is safe to estimate and to check.
 fn exercise_scenario(s: &Scenario) {
     let options = twin::study::Options::default();
-    let cost = twin::study::cost::estimate(s, s.profile.duration_s, options);
+    let cost = twin::study::cost::estimate(&common::sp100d(), s, s.profile.duration_s, options);
     let _ = cost.check("fuzz");
 }
 

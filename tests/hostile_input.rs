@@ -105,7 +105,7 @@ fn the_estimate_counts_every_physics_step_the_study_takes() {
     let scenario =
         twin::scenario::Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
     let options = twin::study::Options::default();
-    let cost = twin::study::cost::estimate(&scenario, scenario.profile.duration_s, options);
+    let cost = twin::study::cost::estimate(&model, &scenario, scenario.profile.duration_s, options);
     let before = twin::physics::steps_taken();
     let study = twin::study::run(&model, &scenario, 10.0, options).unwrap();
     let steps = twin::physics::steps_taken() - before;
@@ -119,7 +119,7 @@ fn the_estimate_counts_every_physics_step_the_study_takes() {
     let stretched = |seconds: f64| {
         let mut s = scenario.clone();
         s.profile.duration_s = seconds;
-        twin::study::cost::estimate(&s, seconds, options)
+        twin::study::cost::estimate(&model, &s, seconds, options)
     };
     let (short, long) = (stretched(189.0), stretched(1890.0));
     eprintln!("189 s: {short}; 1890 s: {long}");

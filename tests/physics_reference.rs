@@ -553,6 +553,79 @@ fn the_twin_with_friction_converges_to_the_reference_and_without_it_misses() {
     }
 }
 
+/// How far the budget's joint-friction share may be from MuJoCo's, per accelerometer
+/// axis, as a fraction of MuJoCo's (measured 3.4 / 2.7 / 1.8 %: 17.3 / 11.3 / 50.2 mm/s²
+/// against 17.9 / 11.0 / 51.1).
+const FRICTION_SHARE_OF_REFERENCE: f64 = 0.05;
+
+#[test]
+fn the_budgets_joint_friction_is_what_the_friction_moves_the_reference_by() {
+    // Issue #25 item 5: friction is a source of the error budget. On the rig with
+    // friction and the reference's soft servos, the budget's `joint_friction` (the
+    // noiseless record with the joints' friction less the record without it, RMS over
+    // the compared rows) against MuJoCo's own: its record with frictionloss less its
+    // record without (`cards_mixed6_cubic_friction.csv` less `cards_mixed6_cubic_soft.csv`,
+    // the AR10's pole alone) at the same rows. On the shipped rig, which declares no
+    // friction, the share is nil and no run is made for it.
+    let scenario_of = || {
+        let mut scenario = Scenario::load(root().join(FRICTION_CASE.scenario)).unwrap();
+        let gains = &mut scenario.simulation.gains;
+        for g in [
+            &mut gains.prismatic_kp_n_m,
+            &mut gains.prismatic_kd_n_s_m,
+            &mut gains.revolute_kp_nm_rad,
+            &mut gains.revolute_kd_nm_s_rad,
+        ] {
+            *g *= FRICTION_CASE.gain_scale;
+        }
+        scenario
+    };
+    let scenario = scenario_of();
+    let options = twin::study::Options::default();
+    let friction = twin::study::Source::ALL
+        .iter()
+        .position(|s| *s == twin::study::Source::JointFriction)
+        .unwrap();
+    let model = RigModel::load(root().join(FRICTION_CASE.urdf)).unwrap();
+    let study = twin::study::run(&model, &scenario, 10.0, options).unwrap();
+    let share = study.budget.as_ref().unwrap().contributions[friction];
+    let (with, without) = (
+        reference_sensor(FRICTION_CASE.file),
+        reference_sensor("cards_mixed6_cubic_soft.csv"),
+    );
+    let at = |rows: &[(f64, [f64; 6])], t: f64| rows[((t / ROW_S).round() as usize).max(1) - 1].1;
+    for (c, share) in share.iter().enumerate().take(3) {
+        let moved: Vec<f64> = study
+            .rows
+            .iter()
+            .map(|r| at(&with, r.time_s)[c] - at(&without, r.time_s)[c])
+            .collect();
+        let reference = (moved.iter().map(|d| d * d).sum::<f64>() / moved.len() as f64).sqrt();
+        eprintln!("axis {c}: the budget's joint friction {share:.2e}, MuJoCo's {reference:.2e}");
+        assert!(
+            (share - reference).abs() <= FRICTION_SHARE_OF_REFERENCE * reference,
+            "axis {c}: {share:.2e} against MuJoCo's {reference:.2e}"
+        );
+    }
+    let shipped = RigModel::load(root().join("models/sp100d.urdf")).unwrap();
+    let cost =
+        twin::study::cost::estimate(&shipped, &scenario, scenario.profile.duration_s, options);
+    let with_friction =
+        twin::study::cost::estimate(&model, &scenario, scenario.profile.duration_s, options);
+    let per_run = (scenario.profile.duration_s / scenario.simulation.dt_s).round()
+        + (physics::SETTLE_S / scenario.simulation.dt_s).round();
+    assert_eq!(
+        with_friction.physics_steps,
+        cost.physics_steps + per_run as u64
+    );
+    let study = twin::study::run(&shipped, &scenario, 10.0, options).unwrap();
+    assert!(
+        study.budget.unwrap().contributions[friction]
+            .iter()
+            .all(|&x| x == 0.0)
+    );
+}
+
 #[test]
 fn the_twins_sensor_record_matches_the_reference_at_every_corner_of_the_card() {
     // Issue #25: where the card has a corner (its start, its last point, every point of

@@ -73,6 +73,7 @@ pub fn load_model(path: &Path) -> Result<RigModel> {
 pub fn plan_scenario(model: &RigModel, path: &Path) -> Result<(Scenario, Trajectory, Plan)> {
     let scenario = Scenario::load(path)?;
     let cost = twin::study::cost::estimate(
+        model,
         &scenario,
         scenario.profile.duration_s,
         twin::study::Options {

@@ -120,11 +120,13 @@ pub fn export_cmd(model: &RigModel, path: &Path, out: &Path) -> Result<()> {
 /// The physics run's estimate, refused if it would not fit, and its progress on a long
 /// run, as `twin scenario` gives them.
 fn physics_progress(
+    model: &RigModel,
     scenario: &twin::scenario::Scenario,
     path: &Path,
     duration_s: f64,
 ) -> Result<Option<super::Progress>> {
     let cost = twin::study::cost::estimate(
+        model,
         scenario,
         duration_s,
         twin::study::Options {
@@ -151,7 +153,7 @@ pub fn sim_cmd(model: &RigModel, path: &Path) -> Result<bool> {
     let start = trajectory.samples[0].pose;
     let mut rig = SimRig::new(model, &start, scenario.simulation)
         .with_context(|| path.display().to_string())?;
-    let progress = physics_progress(&scenario, path, card.duration_s())?;
+    let progress = physics_progress(model, &scenario, path, card.duration_s())?;
     let wall = std::time::Instant::now();
     let run = physics::simulate(&mut rig, &card, card.duration_s());
     let elapsed = wall.elapsed();

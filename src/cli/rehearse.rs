@@ -47,7 +47,7 @@ pub fn rehearse_cmd(
     let window = twin::flight::cueing::window(&flight, params);
     let (start, end) = (window.start_s, window.end_s);
     let rig_s = (end - start) * params.time_scale;
-    let cost = twin::study::cost::rehearsal(&base, rig_s);
+    let cost = twin::study::cost::rehearsal(model, &base, rig_s);
     let named = if window.from_key {
         window.chosen.clone()
     } else {

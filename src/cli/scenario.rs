@@ -38,7 +38,7 @@ pub fn scenario_cmd(
         convergence,
         ..Default::default()
     };
-    let cost = study::cost::estimate(&scenario, scenario.profile.duration_s, options);
+    let cost = study::cost::estimate(model, &scenario, scenario.profile.duration_s, options);
     let size = format!(
         "{}: profile.duration_s = {} at simulation.dt_ms = {}",
         path.display(),

@@ -88,7 +88,7 @@ pub fn sweep_cmd(
         frames_per_s: 0.0,
         convergence: false,
     };
-    let one = cost::estimate(&centre, centre.profile.duration_s, options);
+    let one = cost::estimate(model, &centre, centre.profile.duration_s, options);
     let threads = rayon::current_num_threads().max(1);
     let count = runs.len();
     let total = cost::Cost {

@@ -352,6 +352,20 @@ impl RigModel {
     pub fn link_index(&self, name: &str) -> Option<usize> {
         self.links.iter().position(|l| l.name == name)
     }
+
+    /// Whether any joint has friction.
+    pub fn has_friction(&self) -> bool {
+        self.joints.iter().any(|j| j.dynamics.any())
+    }
+
+    /// The same rig with every joint frictionless.
+    pub fn without_friction(&self) -> RigModel {
+        let mut rig = self.clone();
+        for j in &mut rig.joints {
+            j.dynamics = JointDynamics::default();
+        }
+        rig
+    }
 }
 
 /// Why a URDF was refused. Every variant names the file (`source`).

@@ -32,13 +32,14 @@ pub(super) fn sensor_without(spec: &ImuSpec, removed: &[Source]) -> ImuSpec {
 /// each other source removed, and every source removed. Noise is the one random
 /// source: its contribution is the full record minus the noiseless one, and every other
 /// source is removed from the noiseless sensor, so that removing the filter, say, does
-/// not also widen the noise's band.
-pub(super) fn budget_variants() -> Vec<Vec<Source>> {
+/// not also widen the noise's band. A rig without joint `friction` has none to remove:
+/// that variant is the noiseless one, and is not run.
+pub(super) fn budget_variants(friction: bool) -> Vec<Vec<Source>> {
     let mut variants = vec![Vec::new(), vec![Source::Noise]];
     variants.extend(
         Source::ALL
             .into_iter()
-            .filter(|&s| s != Source::Noise)
+            .filter(|&s| s != Source::Noise && (friction || s != Source::JointFriction))
             .map(|s| vec![Source::Noise, s]),
     );
     variants.push(Source::ALL.to_vec());
@@ -124,7 +125,8 @@ impl Reference {
 /// The budget from the records of [`budget_variants`] (`variants[0]` is the full run)
 /// against `reference`: a source's contribution is the change of the record between
 /// the variant without it and the variant that differs from that by the source alone,
-/// less the change of the reference without that source.
+/// less the change of the reference without that source. A source whose variant was not
+/// run (friction on a rig without it) contributes nothing.
 pub(super) fn error_budget(
     variants: &[Vec<Source>],
     records: &[Vec<ImuSample>],
@@ -148,7 +150,13 @@ pub(super) fn error_budget(
                     find(&[Source::Noise, Source::ContourInterpolation]),
                     find(&[Source::Noise, s]),
                 ),
-                _ => (noiseless, find(&[Source::Noise, s])),
+                _ => (
+                    noiseless,
+                    variants
+                        .iter()
+                        .position(|x| x.as_slice() == [Source::Noise, s])
+                        .unwrap_or(noiseless),
+                ),
             };
             (s, with, without)
         })

@@ -8,6 +8,7 @@
 use super::budget::budget_variants;
 use super::motion::MotionKind;
 use super::results::{CONVERGENCE_REFINEMENT, Options};
+use crate::model::RigModel;
 use crate::scenario::Scenario;
 
 /// Wall time of one physics step of one motion (s): the bench's 23 µs, with margin.
@@ -42,17 +43,22 @@ pub struct Cost {
     pub memory_bytes: f64,
 }
 
-/// The cost of [`super::run::run`] on `scenario` with its profile `duration_s` long.
-pub fn estimate(scenario: &Scenario, duration_s: f64, options: Options) -> Cost {
+/// The cost of [`super::run::run`] of `model` on `scenario` with its profile
+/// `duration_s` long.
+pub fn estimate(model: &RigModel, scenario: &Scenario, duration_s: f64, options: Options) -> Cost {
     let dt = scenario.simulation.dt_s;
     // Each motion first settles on the card's first point.
     let steps = (duration_s / dt).round().max(1.0) + (crate::physics::SETTLE_S / dt).round();
+    let friction = model.has_friction();
     let variants = if options.budget {
-        budget_variants()
+        budget_variants(friction)
     } else {
         vec![Vec::new()]
     };
-    let mut kinds: Vec<MotionKind> = variants.iter().map(|v| MotionKind::without(v)).collect();
+    let mut kinds: Vec<MotionKind> = variants
+        .iter()
+        .map(|v| MotionKind::without(v, friction))
+        .collect();
     kinds.sort_unstable();
     kinds.dedup();
     let physics = kinds.iter().filter(|k| !k.perfect_servo).count().max(1);
@@ -88,7 +94,7 @@ pub const WALL_PER_CUE_SAMPLE_S: f64 = 3e-6;
 
 /// The cost of a rehearsal on `base` whose cue lasts `duration_s` of rig time: the
 /// cueing's passes (one, and the bisection's when a limit binds), then one run.
-pub fn rehearsal(base: &Scenario, duration_s: f64) -> Cost {
+pub fn rehearsal(model: &RigModel, base: &Scenario, duration_s: f64) -> Cost {
     let passes = 1 + crate::flight::cueing::BISECTION_STEPS;
     let samples = duration_s / base.profile.sample_interval_s;
     let options = Options {
@@ -96,7 +102,7 @@ pub fn rehearsal(base: &Scenario, duration_s: f64) -> Cost {
         frames_per_s: 0.0,
         convergence: false,
     };
-    let run = estimate(base, duration_s, options);
+    let run = estimate(model, base, duration_s, options);
     Cost {
         wall_s: run.wall_s + passes as f64 * samples * WALL_PER_CUE_SAMPLE_S,
         ..run

@@ -185,7 +185,7 @@ pub(super) fn full_run(motions: Vec<(MotionKind, Motion)>) -> (Motion, f64) {
     let summed = motions.iter().map(|(_, m)| m.wall_s).sum();
     let full = motions
         .into_iter()
-        .find(|(k, _)| *k == MotionKind::without(&[]))
+        .find(|(k, _)| *k == MotionKind::without(&[], false))
         .expect("the full run ran")
         .1;
     (full, summed)
@@ -200,12 +200,17 @@ pub(super) struct MotionKind {
     pub(super) on_time: bool,
     /// A card point at every profile sample (`contour_interpolation` removed).
     pub(super) every_sample: bool,
+    /// The rig's joints frictionless (`joint_friction` removed from a rig that has it).
+    pub(super) frictionless: bool,
 }
 
 impl MotionKind {
-    pub(super) fn without(removed: &[Source]) -> Self {
+    /// The motion with `removed` taken out, on a rig that has joint `friction` or not.
+    pub(super) fn without(removed: &[Source], friction: bool) -> Self {
+        let perfect_servo = removed.contains(&Source::ServoTracking);
         Self {
-            perfect_servo: removed.contains(&Source::ServoTracking),
+            perfect_servo,
+            frictionless: friction && !perfect_servo && removed.contains(&Source::JointFriction),
             on_time: removed.contains(&Source::ContourClock),
             every_sample: removed.contains(&Source::ContourInterpolation)
                 || removed.contains(&Source::ServoTracking),
@@ -242,7 +247,11 @@ pub(super) fn plate_motions(
 ) -> Result<Vec<(MotionKind, Motion)>, StudyError> {
     let dt = scenario.simulation.dt_s;
     let start = trajectory.samples[0].pose;
-    let mut needed: Vec<MotionKind> = variants.iter().map(|v| MotionKind::without(v)).collect();
+    let friction = model.has_friction();
+    let mut needed: Vec<MotionKind> = variants
+        .iter()
+        .map(|v| MotionKind::without(v, friction))
+        .collect();
     needed.sort_unstable();
     needed.dedup();
     let c = &scenario.controller;
@@ -276,6 +285,10 @@ pub(super) fn plate_motions(
             scenario.simulation.gravity_m_s2,
         )
     };
+    let frictionless = needed
+        .iter()
+        .any(|k| k.frictionless)
+        .then(|| model.without_friction());
     needed
         .par_iter()
         .map(|&kind| {
@@ -283,9 +296,13 @@ pub(super) fn plate_motions(
             let motion = if kind.perfect_servo {
                 perfect_servo_motion(model, &start, &card, steps, dt)
             } else {
-                let full = kind == MotionKind::without(&[]);
+                let full = kind == MotionKind::without(&[], false);
                 let frames_per_s = if full { options.frames_per_s } else { 0.0 };
-                physics_motion(model, scenario, trajectory, &card, steps, frames_per_s)
+                let rig = match &frictionless {
+                    Some(frictionless) if kind.frictionless => frictionless,
+                    _ => model,
+                };
+                physics_motion(rig, scenario, trajectory, &card, steps, frames_per_s)
             };
             motion.map(|m| (kind, m))
         })

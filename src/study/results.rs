@@ -237,6 +237,10 @@ pub enum Source {
     /// the servos on that same every-sample card, not against the full run, so that the
     /// interpolation's share is not counted twice.
     ServoTracking,
+    /// The actuated joints' Coulomb and viscous friction (the URDF's `<dynamics>`).
+    /// Removed: the joints frictionless. A rig whose URDF declares none has nothing to
+    /// remove, and no run is made for it.
+    JointFriction,
     /// The card plays its 10 ms points at 10.12 ms (DIGEST §7). Removed: the card at its
     /// commanded interval.
     ContourClock,
@@ -256,10 +260,11 @@ pub enum Source {
 
 impl Source {
     /// Every source, in report order.
-    pub const ALL: [Source; 8] = [
+    pub const ALL: [Source; 9] = [
         Source::GravityProjection,
         Source::LeverArm,
         Source::ServoTracking,
+        Source::JointFriction,
         Source::ContourClock,
         Source::ContourInterpolation,
         Source::SensorFilter,
@@ -273,6 +278,7 @@ impl Source {
             Source::GravityProjection => "gravity_projection",
             Source::LeverArm => "lever_arm",
             Source::ServoTracking => "servo_tracking",
+            Source::JointFriction => "joint_friction",
             Source::ContourClock => "contour_clock",
             Source::ContourInterpolation => "contour_interpolation",
             Source::SensorFilter => "sensor_filter",
@@ -291,6 +297,9 @@ impl Source {
                 "the sensor sits off the plate's centre and also reads the angular acceleration and centripetal terms α×r + ω×(ω×r)"
             }
             Source::ServoTracking => "the servos lag and sag behind the card's set-points",
+            Source::JointFriction => {
+                "the joints' friction resists the servos, and sticks a joint where it stops or reverses"
+            }
             Source::ContourClock => {
                 "the card plays its 10 ms points at 10.12 ms, so the motion falls behind the command more every period"
             }

@@ -47,7 +47,7 @@ pub fn run(
 
     // The full run alone, or with the budget's variants (see `budget_variants`).
     let variants = if options.budget {
-        budget_variants()
+        budget_variants(model.has_friction())
     } else {
         vec![Vec::new()]
     };
@@ -79,7 +79,7 @@ pub fn run(
             let fixed = removed
                 .contains(&Source::GravityProjection)
                 .then_some(&static_g);
-            let plate = &motion(MotionKind::without(removed)).plate;
+            let plate = &motion(MotionKind::without(removed, model.has_friction())).plate;
             let s = sensor_without(spec, removed);
             record(
                 &s,
@@ -109,7 +109,7 @@ pub fn run(
     let budget_vs_expected =
         budget_against(&|| Reference::expected(spec, &trajectory, scenario, &static_g, &rows));
     let numerical_rms = if options.convergence {
-        let coarse = &motion(MotionKind::without(&[])).plate;
+        let coarse = &motion(MotionKind::without(&[], false)).plate;
         Some(numerical_rms(
             model,
             scenario,
