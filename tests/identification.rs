@@ -15,6 +15,7 @@ use std::path::Path;
 
 use twin::identify::compare;
 use twin::identify::{self, COUNT, Identification, PARAMETERS, Problem};
+use twin::model::RigModel;
 use twin::record::{self, CaptureToml};
 use twin::scenario::Scenario;
 
@@ -479,29 +480,32 @@ fn a_bad_overlay_is_refused_naming_it() {
 /// The fit of a record of the independent MuJoCo rig (`tests/reference/mujoco/`,
 /// `make_foreign.py`): the identification and the truth of its rig.
 fn foreign_fit(record: &str, truth: &str) -> (Identification, serde_json::Value) {
-    let (ident, truth, _) = foreign_fit_from(record, truth, "scenarios/mixed6.toml", &[], None);
+    let model = common::sp100d();
+    let (ident, truth, _) =
+        foreign_fit_from(&model, record, truth, "scenarios/mixed6.toml", &[], None);
     (ident, truth)
 }
 
-/// [`foreign_fit`] of the scenario `base` with `overlays` (in `tests/reference/mujoco`),
-/// started from `start` (default: where the search puts it); also the comparison.
+/// [`foreign_fit`] of `model` on the scenario `base` with `overlays` (in
+/// `tests/reference/mujoco`), started from `start` (default: where the search puts it);
+/// also the comparison.
 fn foreign_fit_from(
+    model: &RigModel,
     record: &str,
     truth: &str,
     base: &str,
     overlays: &[&str],
     start: Option<&dyn Fn(&compare::Comparison) -> identify::search::Minimum>,
 ) -> (Identification, serde_json::Value, compare::Comparison) {
-    let model = common::sp100d();
     let dir = Path::new(&common::repo_path("tests/reference/mujoco")).to_path_buf();
     let overlays: Vec<std::path::PathBuf> = overlays.iter().map(|o| dir.join(o)).collect();
     let s = Scenario::load_with(common::repo_path(base), &overlays).unwrap();
     let channels = record::load(&dir.join(record), &CaptureToml::default()).unwrap();
     let t: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join(truth)).unwrap()).unwrap();
-    let c = compare::compare(&model, &s, &channels, 10.0).unwrap();
+    let c = compare::compare(model, &s, &channels, 10.0).unwrap();
     let data = compare::record_data(&channels, &s).unwrap();
-    let problem = Problem::new(&model, &s, s.profile.duration_s * 1.02 + 0.1).unwrap();
+    let problem = Problem::new(model, &s, s.profile.duration_s * 1.02 + 0.1).unwrap();
     let from = start.map_or_else(|| c.search.best(), |f| f(&c));
     (identify::identify(&problem, &data, &from).unwrap(), t, c)
 }
@@ -588,7 +592,8 @@ fn on_the_independent_rigs_other_cards_and_servos_the_search_finds_the_clock() {
         ),
     ] {
         let overlays: Vec<&str> = [overlay].into_iter().filter(|o| !o.is_empty()).collect();
-        let (ident, truth, c) = foreign_fit_from(record, truth, base, &overlays, None);
+        let (ident, truth, c) =
+            foreign_fit_from(&common::sp100d(), record, truth, base, &overlays, None);
         let (report, failures) = right_or_named(&ident, &truth);
         eprintln!("{record}: {}\n{report}", c.search.sentence());
         assert!(failures.is_empty(), "{record}: {failures:?}\n{report}");
@@ -608,6 +613,7 @@ fn on_the_independent_rigs_other_cards_and_servos_the_search_finds_the_clock() {
         chi2: f64::NAN,
     };
     let (stuck, _, _) = foreign_fit_from(
+        &common::sp100d(),
         "foreign_linear.csv",
         "foreign_linear_truth.json",
         mixed,
@@ -703,6 +709,58 @@ fn on_records_the_twin_did_not_write_the_sigmas_are_honest() {
     assert!((mean - 1.0).abs() <= HONEST_VARIANCE, "{mean:.2}\n{report}");
     assert!(rms <= HONEST_RMS_Z, "RMS z {rms:.2}\n{report}");
     assert!(z.iter().all(|v| v.abs() <= WITHIN_SIGMAS), "{report}");
+}
+
+/// A record of the independent rig with joint friction (`make_foreign.py --case
+/// friction`: MuJoCo's frictionloss and damping on the actuated joints of
+/// `sp100d_friction.urdf`, about 3 % of the peak efforts; the mixed test's other
+/// secrets). Issue #25 item 5, measured 2026-12-25:
+/// - told the rig's friction (its URDF as the model) at a quarter step
+///   (`quarter_step.toml`), the fit lands the clock: interval z −1.7, start z +0.3,
+///   every identifiable parameter right or named;
+/// - told it at the default step, where the twin's joints stick and slip at its steps'
+///   ends (`tests/physics_reference.rs`, FRICTION_ACCEL_SHORTFALL_M_S2), the fit walks
+///   off (interval z −18, start +69, servo gain +11), and names all three in
+///   `model_error` (the engine's share −4.4σ, the transients' +5.5σ on the start): it
+///   says that it cannot be trusted there;
+/// - not told, the fit is right or named too (interval z +1.8, start 0.0, the servo gain
+///   −1.9 taking up the friction): friction this small does not move this test's clock.
+///   The issue's stickier rig (13 ms stuck at the start) had moved it by 8σ.
+///
+/// The friction itself is not yet a fitted parameter.
+#[test]
+fn on_a_record_of_a_rig_with_friction_the_fit_is_right_or_says_it_is_not() {
+    let fit = |urdf: &str, overlays: &[&str]| {
+        let model = RigModel::load(common::repo_path(urdf)).unwrap();
+        let (ident, truth, _) = foreign_fit_from(
+            &model,
+            "foreign_friction.csv",
+            "foreign_friction_truth.json",
+            "scenarios/mixed6.toml",
+            overlays,
+            None,
+        );
+        let z = |i: usize| {
+            let e = &ident.estimates[i];
+            (e.fitted - truth["parameters"][e.key].as_f64().unwrap()) / sigma_with_walk(&ident, i)
+        };
+        let (report, failures) = right_or_named(&ident, &truth);
+        let clock = [z(identify::INTERVAL), z(identify::TIME_OFFSET)];
+        eprintln!(
+            "{urdf} {overlays:?}: interval z {:+.2}, start z {:+.2}\n{report}",
+            clock[0], clock[1]
+        );
+        assert!(
+            failures.is_empty(),
+            "{urdf} {overlays:?}: {failures:?}\n{report}"
+        );
+        clock
+    };
+    let friction = "tests/reference/mujoco/sp100d_friction.urdf";
+    let fine = fit(friction, &["quarter_step.toml"]);
+    assert!(fine.iter().all(|z| z.abs() <= WITHIN_SIGMAS), "{fine:?}");
+    fit(friction, &[]);
+    fit("models/sp100d.urdf", &[]);
 }
 
 #[test]

@@ -74,6 +74,8 @@ CASES = {
     "linear": {"interpolation": "linear"},
     "c2": {"interpolation": "c2_cubic"},
     "designed": {"setpoints": "cards_identify_setpoints.csv"},
+    # The rig with joint friction (make_cards.py's sp100d_friction.urdf, issue #25 item 5).
+    "friction": {"urdf": "sp100d_friction.urdf"},
 }
 
 # assets/sensors/ar10.toml
@@ -104,7 +106,7 @@ def played(t, extra, table, n=None):
     from the DAQ's start, time from the card's start, whether the card has started, the
     filtered reading in plate axes n x 6, the rig)."""
     ref.SENSOR_P = np.array([t[f"sensor_position_{a}_mm"] for a in "xyz"]) * 1e-3
-    links, joints, balls = ref.parse_urdf(ref.URDF)
+    links, joints, balls = ref.parse_urdf(HERE / extra["urdf"] if "urdf" in extra else ref.URDF)
     interval, pts = ref.read_setpoints(table)
     card = cards.Card(extra.get("interpolation", "cubic"), t["actual_interval_ms"] * 1e-3, pts)
     rig = cards.CardRig(links, joints, balls, ref.REF_DT, t["servo_gain_scale"])
@@ -190,6 +192,7 @@ def main():
     truth = {
         "record": name,
         "assumed_scenario": "scenarios/mixed6.toml",
+        "rig": extra.get("urdf", "models/sp100d.urdf"),
         "sample_rate_hz": DAQ_HZ,
         "seed": SEED,
         "samples": n,
