@@ -349,11 +349,8 @@ struct CardCase {
     gain_scale: f64,
 }
 
-/// The twin's noiseless record of `case` (the AR10's pole alone: no noise, bias,
-/// scale, cross-axis or codes), one row per 1 ms tick from the card's start, and the
-/// card's last point (s).
-fn twin_sensor_record(case: &CardCase, dt_s: f64) -> (Vec<(f64, [f64; 6])>, f64) {
-    let model = RigModel::load(root().join(case.urdf)).unwrap();
+/// The scenario of `case`: its card and its servos as the reference played them.
+fn case_scenario(case: &CardCase) -> Scenario {
     let mut scenario = Scenario::load(root().join(case.scenario)).unwrap();
     scenario.controller.interpolation = case.interpolation;
     scenario.controller.actual_interval_s = case.actual_interval_s;
@@ -366,6 +363,15 @@ fn twin_sensor_record(case: &CardCase, dt_s: f64) -> (Vec<(f64, [f64; 6])>, f64)
     ] {
         *g *= case.gain_scale;
     }
+    scenario
+}
+
+/// The twin's noiseless record of `case` (the AR10's pole alone: no noise, bias,
+/// scale, cross-axis or codes), one row per 1 ms tick from the card's start, and the
+/// card's last point (s).
+fn twin_sensor_record(case: &CardCase, dt_s: f64) -> (Vec<(f64, [f64; 6])>, f64) {
+    let model = RigModel::load(root().join(case.urdf)).unwrap();
+    let mut scenario = case_scenario(case);
     scenario.simulation.dt_s = dt_s;
     let trajectory = profile::integrate(&scenario.profile, &model.geometry.home).unwrap();
     let plan = setpoints::plan(&model, &trajectory, scenario.controller.contour_interval_s);
@@ -567,20 +573,7 @@ fn the_budgets_joint_friction_is_what_the_friction_moves_the_reference_by() {
     // record without (`cards_mixed6_cubic_friction.csv` less `cards_mixed6_cubic_soft.csv`,
     // the AR10's pole alone) at the same rows. On the shipped rig, which declares no
     // friction, the share is nil and no run is made for it.
-    let scenario_of = || {
-        let mut scenario = Scenario::load(root().join(FRICTION_CASE.scenario)).unwrap();
-        let gains = &mut scenario.simulation.gains;
-        for g in [
-            &mut gains.prismatic_kp_n_m,
-            &mut gains.prismatic_kd_n_s_m,
-            &mut gains.revolute_kp_nm_rad,
-            &mut gains.revolute_kd_nm_s_rad,
-        ] {
-            *g *= FRICTION_CASE.gain_scale;
-        }
-        scenario
-    };
-    let scenario = scenario_of();
+    let scenario = case_scenario(&FRICTION_CASE);
     let options = twin::study::Options::default();
     let friction = twin::study::Source::ALL
         .iter()
