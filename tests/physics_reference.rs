@@ -581,7 +581,16 @@ fn the_budgets_joint_friction_is_what_the_friction_moves_the_reference_by() {
         .unwrap();
     let model = RigModel::load(root().join(FRICTION_CASE.urdf)).unwrap();
     let study = twin::study::run(&model, &scenario, 10.0, options).unwrap();
-    let share = study.budget.as_ref().unwrap().contributions[friction];
+    let budget = study.budget.as_ref().unwrap();
+    let share = budget.contributions[friction];
+    for c in 0..6 {
+        eprintln!(
+            "{}: total {:.3e}, remainder {:.3e}",
+            twin::study::AXES[c],
+            budget.total[c],
+            budget.remainder[c]
+        );
+    }
     let (with, without) = (
         reference_sensor(FRICTION_CASE.file),
         reference_sensor("cards_mixed6_cubic_soft.csv"),
@@ -607,9 +616,11 @@ fn the_budgets_joint_friction_is_what_the_friction_moves_the_reference_by() {
         twin::study::cost::estimate(&model, &scenario, scenario.profile.duration_s, options);
     let per_run = (scenario.profile.duration_s / scenario.simulation.dt_s).round()
         + (physics::SETTLE_S / scenario.simulation.dt_s).round();
+    // Two runs more: the rig frictionless, on the card and on the every-sample card that
+    // servo tracking is measured on (so that the friction is not counted twice).
     assert_eq!(
         with_friction.physics_steps,
-        cost.physics_steps + per_run as u64
+        cost.physics_steps + 2 * per_run as u64
     );
     let study = twin::study::run(&shipped, &scenario, 10.0, options).unwrap();
     assert!(

@@ -33,7 +33,9 @@ pub(super) fn sensor_without(spec: &ImuSpec, removed: &[Source]) -> ImuSpec {
 /// source: its contribution is the full record minus the noiseless one, and every other
 /// source is removed from the noiseless sensor, so that removing the filter, say, does
 /// not also widen the noise's band. A rig without joint `friction` has none to remove:
-/// that variant is the noiseless one, and is not run.
+/// that variant is the noiseless one, and is not run. A rig with it also runs the servos
+/// on the every-sample card frictionless, what the perfect servo is compared with (the
+/// perfect servo has no friction either, and the friction is its own source).
 pub(super) fn budget_variants(friction: bool) -> Vec<Vec<Source>> {
     let mut variants = vec![Vec::new(), vec![Source::Noise]];
     variants.extend(
@@ -42,9 +44,19 @@ pub(super) fn budget_variants(friction: bool) -> Vec<Vec<Source>> {
             .filter(|&s| s != Source::Noise && (friction || s != Source::JointFriction))
             .map(|s| vec![Source::Noise, s]),
     );
+    if friction {
+        variants.push(SERVOS_FRICTIONLESS.to_vec());
+    }
     variants.push(Source::ALL.to_vec());
     variants
 }
+
+/// The servos on the every-sample card with frictionless joints.
+const SERVOS_FRICTIONLESS: [Source; 3] = [
+    Source::Noise,
+    Source::ContourInterpolation,
+    Source::JointFriction,
+];
 
 /// What a budget compares the record with, per row and axis: the reference the record
 /// should read, and the reference with a source taken out of it.
@@ -132,12 +144,8 @@ pub(super) fn error_budget(
     records: &[Vec<ImuSample>],
     reference: &Reference,
 ) -> Budget {
-    let find = |v: &[Source]| {
-        variants
-            .iter()
-            .position(|x| x.as_slice() == v)
-            .expect("a budget variant")
-    };
+    let run = |v: &[Source]| variants.iter().position(|x| x.as_slice() == v);
+    let find = |v: &[Source]| run(v).expect("a budget variant");
     let noiseless = find(&[Source::Noise]);
     let pairs: Vec<(Source, usize, usize)> = Source::ALL
         .into_iter()
@@ -145,18 +153,13 @@ pub(super) fn error_budget(
             let (with, without) = match s {
                 Source::Noise => (0, noiseless),
                 // The perfect servo has a point at every sample: compare it with the
-                // servos given the same card.
+                // servos given the same card (and, on a rig with friction, none).
                 Source::ServoTracking => (
-                    find(&[Source::Noise, Source::ContourInterpolation]),
+                    run(&SERVOS_FRICTIONLESS)
+                        .unwrap_or_else(|| find(&[Source::Noise, Source::ContourInterpolation])),
                     find(&[Source::Noise, s]),
                 ),
-                _ => (
-                    noiseless,
-                    variants
-                        .iter()
-                        .position(|x| x.as_slice() == [Source::Noise, s])
-                        .unwrap_or(noiseless),
-                ),
+                _ => (noiseless, run(&[Source::Noise, s]).unwrap_or(noiseless)),
             };
             (s, with, without)
         })
