@@ -596,12 +596,11 @@ impl SimRig {
         {
             self.refresh_mobility();
         }
-        let (mean_force, end_force) = self.efforts(&drive, &start, &explicit, &report);
+        let (mut mean_force, mut end_force) = self.efforts(&drive, &start, &explicit, &report);
         self.last_start_velocity = Some(start.map(|(_, v)| v));
         report.effort = end_force;
         report.closure_gap_m = self.closure_gaps();
         // What moves the plate is the actuators' efforts and the joints' friction.
-        let (mut mean_force, mut end_force) = (mean_force, end_force);
         for (c, a) in self.actuators.iter().enumerate() {
             if with_friction && a.friction.any() {
                 mean_force[c] += a.friction_at(0.5 * (start[c].1 + report.velocity[c]));

@@ -46,8 +46,9 @@ pub fn run(
     let start = trajectory.samples[0].pose;
 
     // The full run alone, or with the budget's variants (see `budget_variants`).
+    let friction = model.has_friction();
     let variants = if options.budget {
-        budget_variants(model.has_friction())
+        budget_variants(friction)
     } else {
         vec![Vec::new()]
     };
@@ -79,7 +80,7 @@ pub fn run(
             let fixed = removed
                 .contains(&Source::GravityProjection)
                 .then_some(&static_g);
-            let plate = &motion(MotionKind::without(removed, model.has_friction())).plate;
+            let plate = &motion(MotionKind::without(removed, friction)).plate;
             let s = sensor_without(spec, removed);
             record(
                 &s,
