@@ -129,7 +129,12 @@ fn a_mixed_six_axis_record_determines_what_it_can_and_says_what_it_cannot() {
     let rig = Scenario::load(fixture("mixed6_rig.toml")).unwrap();
     let rig_problem = Problem::new(&model, &rig, 2.1).unwrap();
     let (bound, _) = identify::bound(&rig_problem, 500.0, 1.89).unwrap();
-    for (i, e) in ident.estimates.iter().enumerate() {
+    for (i, e) in ident
+        .estimates
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.applies)
+    {
         let ratio = e.sigma / bound[i];
         assert!(
             (1.0 / OF_THE_BOUND..=OF_THE_BOUND).contains(&ratio),
@@ -233,7 +238,13 @@ fn the_designed_test_determines_every_parameter_within_its_tolerance() {
     let truth = truth("identify_truth.json");
     let (ident, _) = identified("identify_500hz.csv", "scenarios/identify_mixed6.toml");
     assert!(ident.unidentified.is_empty(), "{:?}", ident.unidentified);
-    for (i, e) in ident.estimates.iter().enumerate() {
+    // Every parameter that acts on the rig: sp100d.urdf declares no friction.
+    for (i, e) in ident
+        .estimates
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.applies)
+    {
         let off = (e.fitted - truth[i]).abs();
         assert!(e.identifiable, "{}", e.key);
         // Every parameter within its tolerance, the ones a designed test need not
@@ -526,8 +537,10 @@ fn right_or_named(
             (e.fitted - truth["parameters"][e.key].as_f64().unwrap()) / sigma_with_walk(ident, i);
         let named = !e.model_error().is_empty();
         report += &format!(
-            "{:<28} z {z:+6.2} engine {:+.2}σ transients {:+.2}σ{}\n",
+            "{:<28} {:>11.5} σ {:<9.3e} z {z:+6.2} engine {:+.2}σ transients {:+.2}σ{}\n",
             e.key,
+            e.fitted,
+            e.sigma,
             e.engine_shift / e.sigma,
             e.transient_shift / e.sigma,
             if named { " named" } else { "" }
@@ -536,6 +549,12 @@ fn right_or_named(
             failures.push(e.key);
         }
     }
+    report += &format!(
+        "χ²/dof {:.5} (at rest {:.5}), RMS after {:.4e}\n",
+        ident.chi2_per_dof,
+        ident.chi2_per_dof_at_rest.unwrap_or(f64::NAN),
+        ident.rms_after.iter().map(|r| r * r).sum::<f64>().sqrt()
+    );
     (report, failures)
 }
 
@@ -711,56 +730,83 @@ fn on_records_the_twin_did_not_write_the_sigmas_are_honest() {
     assert!(z.iter().all(|v| v.abs() <= WITHIN_SIGMAS), "{report}");
 }
 
+/// The rig with joint friction of the independent engine's records.
+const FRICTION_URDF: &str = "tests/reference/mujoco/sp100d_friction.urdf";
+
+/// The fit of `foreign_friction.csv` told the rig `model` (from the scenario's own
+/// step, which `Problem` refines to `FRICTION_DT_S` where the model has Coulomb
+/// friction), against its truth with the Coulomb friction scale `friction_scale` of
+/// what the model declares: every identifiable parameter right or named, and the
+/// clock, the DAQ's start and the friction scale (where it acts) identifiable and
+/// within [`WITHIN_SIGMAS`]. The identification.
+fn friction_fit(model: &RigModel, label: &str, friction_scale: f64) -> Identification {
+    let (ident, mut truth, _) = foreign_fit_from(
+        model,
+        "foreign_friction.csv",
+        "foreign_friction_truth.json",
+        "scenarios/mixed6.toml",
+        &[],
+        None,
+    );
+    truth["parameters"]["joint_friction_scale"] = friction_scale.into();
+    let (report, failures) = right_or_named(&ident, &truth);
+    eprintln!("{label}:\n{report}");
+    assert!(failures.is_empty(), "{label}: {failures:?}\n{report}");
+    let clock_and_friction = [
+        identify::INTERVAL,
+        identify::TIME_OFFSET,
+        identify::JOINT_FRICTION,
+    ];
+    for e in clock_and_friction.map(|i| &ident.estimates[i]) {
+        let z = (e.fitted - truth["parameters"][e.key].as_f64().unwrap()) / e.sigma;
+        assert!(
+            !e.applies || (e.identifiable && z.abs() <= WITHIN_SIGMAS),
+            "{label}: {} fitted {} σ {} z {z:+.2}\n{report}",
+            e.key,
+            e.fitted,
+            e.sigma
+        );
+    }
+    ident
+}
+
 /// A record of the independent rig with joint friction (`make_foreign.py --case
 /// friction`: MuJoCo's frictionloss and damping on the actuated joints of
 /// `sp100d_friction.urdf`, about 3 % of the peak efforts; the mixed test's other
 /// secrets). Issue #25 item 5, measured 2026-12-25:
-/// - told the rig's friction (its URDF as the model) at a quarter step
-///   (`quarter_step.toml`), the fit lands the clock: interval z −1.7, start z +0.3,
-///   every identifiable parameter right or named;
-/// - told it at the default step, where the twin's joints stick and slip at its steps'
-///   ends (`tests/physics_reference.rs`, FRICTION_ACCEL_SHORTFALL_M_S2), the fit walks
-///   off (interval z −18, start +69, servo gain +11), and names all three in
-///   `model_error` (the engine's share −4.4σ, the transients' +5.5σ on the start): it
-///   says that it cannot be trusted there;
-/// - not told, the fit is right or named too (interval z +1.8, start 0.0, the servo gain
-///   −1.9 taking up the friction): friction this small does not move this test's clock.
-///   The issue's stickier rig (13 ms stuck at the start) had moved it by 8σ.
-///
-/// The friction itself is not yet a fitted parameter.
+/// - told the rig's friction (its URDF as the model), the fit (at `FRICTION_DT_S`)
+///   finds the Coulomb friction (scale 0.983, σ 0.031, z −0.6) and the clock
+///   (interval z −2.6, start z +1.9), every identifiable parameter right or named;
+/// - not told (`models/sp100d.urdf`), the friction scale does not act and is not
+///   fitted, and the fit is right or named (interval z +1.7, start +0.2, the servo gain
+///   −1.9 taking up the friction): friction this small does not move this test's
+///   clock. The issue's stickier rig (13 ms stuck at the start) had moved it by 8σ.
 #[test]
-fn on_a_record_of_a_rig_with_friction_the_fit_is_right_or_says_it_is_not() {
-    let fit = |urdf: &str, overlays: &[&str]| {
-        let model = RigModel::load(common::repo_path(urdf)).unwrap();
-        let (ident, truth, _) = foreign_fit_from(
-            &model,
-            "foreign_friction.csv",
-            "foreign_friction_truth.json",
-            "scenarios/mixed6.toml",
-            overlays,
-            None,
-        );
-        let z = |i: usize| {
-            let e = &ident.estimates[i];
-            (e.fitted - truth["parameters"][e.key].as_f64().unwrap()) / sigma_with_walk(&ident, i)
-        };
-        let (report, failures) = right_or_named(&ident, &truth);
-        let clock = [z(identify::INTERVAL), z(identify::TIME_OFFSET)];
-        eprintln!(
-            "{urdf} {overlays:?}: interval z {:+.2}, start z {:+.2}\n{report}",
-            clock[0], clock[1]
-        );
-        assert!(
-            failures.is_empty(),
-            "{urdf} {overlays:?}: {failures:?}\n{report}"
-        );
-        clock
-    };
-    let friction = "tests/reference/mujoco/sp100d_friction.urdf";
-    let fine = fit(friction, &["quarter_step.toml"]);
-    assert!(fine.iter().all(|z| z.abs() <= WITHIN_SIGMAS), "{fine:?}");
-    fit(friction, &[]);
-    fit("models/sp100d.urdf", &[]);
+fn on_a_record_of_a_rig_with_friction_the_fit_finds_it_and_the_clock() {
+    let told = RigModel::load(common::repo_path(FRICTION_URDF)).unwrap();
+    friction_fit(&told, FRICTION_URDF, 1.0);
+    let ident = friction_fit(&common::sp100d(), "models/sp100d.urdf", 1.0);
+    let scale = &ident.estimates[identify::JOINT_FRICTION];
+    assert!(!scale.applies && !scale.identifiable && scale.fitted == scale.assumed);
+}
+
+/// The fit on the record of the rig with friction told half its Coulomb friction on
+/// every actuated joint. Issue #25 item 5: the fit recovers the friction (the scale 2
+/// of what it was told; measured 1.967, σ 0.051, z −0.7) and the clock within
+/// [`WITHIN_SIGMAS`] (interval z −2.7, start +2.3). Told the viscous damping wrong
+/// too (twice the rig's), the Coulomb friction still lands (1.96) but the clock does
+/// not (interval z −3.8, unnamed): the record alone does not determine the damping,
+/// and the fit does not take it as a parameter (README, "Joint friction").
+#[test]
+fn told_half_the_friction_the_fit_finds_the_rigs_and_the_clock() {
+    let urdf = std::fs::read_to_string(common::repo_path(FRICTION_URDF)).unwrap();
+    let told = urdf
+        .replace(r#"friction="1.5""#, r#"friction="0.75""#)
+        .replace(r#"friction="0.15""#, r#"friction="0.075""#);
+    assert_eq!(told.matches(r#"friction="0.75""#).count(), 3);
+    assert_eq!(told.matches(r#"friction="0.075""#).count(), 3);
+    let model = RigModel::from_urdf_str(&told, "sp100d_friction.urdf, friction ×0.5").unwrap();
+    friction_fit(&model, "friction ×0.5", 2.0);
 }
 
 #[test]

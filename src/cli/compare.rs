@@ -395,8 +395,10 @@ fn print_summary(
             e.tolerance,
             if e.identifiable {
                 ""
-            } else {
+            } else if e.applies {
                 "  not identifiable: kept as assumed"
+            } else {
+                "  not in the rig's URDF: nothing to fit"
             }
         );
     }

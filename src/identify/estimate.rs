@@ -28,6 +28,10 @@ pub struct Estimate {
     /// Whether the record determines it (less than half its weight in directions
     /// beyond [`NOT_IDENTIFIABLE_BEYOND`]); if not, `fitted` is `assumed`.
     pub identifiable: bool,
+    /// Whether it acts on this rig at all ([`Problem::acts`]): the friction scale does
+    /// not where the URDF declares no Coulomb friction (then not identifiable, σ
+    /// infinite, `null` in JSON).
+    pub applies: bool,
     /// How far the fitted value moves when the fit is repeated with the physics at a
     /// quarter of its step (display units): the engine's own share of it.
     pub engine_shift: f64,
@@ -147,7 +151,8 @@ pub struct Identification {
 impl Identification {
     /// `fitted.toml`: the fitted values as an overlay of `problem`'s scenario (the
     /// scenario's own keys: the card's interval, the servos' PD gains, the sensor's
-    /// mounting, biases and scale factors), for `twin scenario --overlay` and
+    /// mounting, biases and scale factors, and the joints' friction scale on a rig
+    /// whose URDF declares Coulomb friction), for `twin scenario --overlay` and
     /// `twin rehearse --overlay`. `source` names the record in its header, and
     /// `scenario_path` the scenario it overlays.
     pub fn overlay(&self, problem: &Problem, source: &str, scenario_path: &str) -> String {
@@ -164,7 +169,7 @@ impl Identification {
         let held: Vec<&str> = self
             .estimates
             .iter()
-            .filter(|e| !e.identifiable)
+            .filter(|e| e.applies && !e.identifiable)
             .map(|e| e.key)
             .collect();
         let mg = |v: Vector3<f64>| three(std::array::from_fn(|i| round(v[i] * MG, 4)));
@@ -195,7 +200,7 @@ impl Identification {
              \n\
              [sensor.gyroscope]\n\
              bias_deg_s = {gbias}\n\
-             scale_factor_error = {gscale}\n",
+             scale_factor_error = {gscale}\n{friction}",
             scenario = problem.scenario.name,
             path = scenario_path,
             held = if held.is_empty() {
@@ -215,6 +220,20 @@ impl Identification {
             ascale = frac(spec.accel.scale_factor_error),
             gbias = dps(spec.gyro.bias),
             gscale = frac(spec.gyro.scale_factor_error),
+            friction = friction_overlay(problem, t),
         )
     }
+}
+
+/// `fitted.toml`'s `[simulation]`: the friction scale of `theta`, where it acts on the
+/// rig (nothing on a rig without Coulomb friction).
+fn friction_overlay(problem: &Problem, theta: &[f64; COUNT]) -> String {
+    if !problem.acts()[JOINT_FRICTION] {
+        return String::new();
+    }
+    format!(
+        "\n[simulation]                       # the URDF's joint <dynamics friction> times it\n\
+         joint_friction_scale = {}\n",
+        (theta[JOINT_FRICTION].max(0.0) * 1e4).round() / 1e4
+    )
 }

@@ -172,17 +172,19 @@ pub(super) fn split(
     (kept, dropped, dropped_dirs)
 }
 
-/// What `info` determines: the directions the fit moves in, the directions of all
-/// parameters it does not determine (for the report), and the parameters held at
-/// their assumed values: every parameter with at least half its weight in the
+/// What `info` determines of the parameters that act (`acts`): the directions the fit
+/// moves in, the directions of all parameters it does not determine (for the report),
+/// and the parameters held at their assumed values (those that do not act, and every
+/// parameter with at least half its weight in the
 /// undetermined directions, taken out until none is left (the directions among the
 /// rest then recomputed), so that a parameter reported as not identifiable keeps its
 /// assumed value exactly.
 pub(super) fn determined(
     info: &DMatrix<f64>,
+    acts: &[bool; COUNT],
 ) -> (Vec<[f64; COUNT]>, Vec<Unidentified>, [bool; COUNT]) {
-    let (_, unidentified, _) = split(info, &[true; COUNT]);
-    let mut free = [true; COUNT];
+    let (_, unidentified, _) = split(info, acts);
+    let mut free = *acts;
     loop {
         let (kept, _, dropped) = split(info, &free);
         let held = |i: usize| dropped.iter().map(|d| d[i] * d[i]).sum::<f64>();
@@ -229,7 +231,8 @@ pub fn identify(
     let interval = data.times_s.get(1).map_or(1.0, |t| t - data.times_s[0]);
     let stated = predicted_noise(spec, 1.0 / interval, problem.scenario.simulation.dt_s);
     let d = problem.sensitivities(&assumed, &data.times_s)?;
-    let (kept, _, _) = determined(&information(&d, &stated));
+    let acts = problem.acts();
+    let (kept, _, _) = determined(&information(&d, &stated), &acts);
     let zeros = vec![0.0; kept.len()];
     let mut searched = assumed;
     searched[INTERVAL] = start.interval_s;
@@ -239,7 +242,7 @@ pub fn identify(
     let data = &record.during(first[TIME_OFFSET], duration);
     let noise = measured_noise(&problem.residual(&first, data)?);
     let d = problem.sensitivities(&first, &data.times_s)?;
-    let (kept, unidentified, fixed) = determined(&information(&d, &noise));
+    let (kept, unidentified, fixed) = determined(&information(&d, &noise), &acts);
     // Start the final fit at the first fit's place within the determined directions.
     let u_first: [f64; COUNT] =
         std::array::from_fn(|i| (first[i] - assumed[i]) / PARAMETERS[i].tolerance_si);
@@ -266,9 +269,7 @@ pub fn identify(
         .try_inverse()
         .ok_or_else(|| StudyError::Failed("the identification's information is singular".into()))?;
     let cov = &v * cov_z * v.transpose() * chi2_per_dof;
-    let full = (info.clone() * chi2_per_dof.recip())
-        .try_inverse()
-        .unwrap_or_else(|| DMatrix::from_element(COUNT, COUNT, f64::INFINITY));
+    let full = inverse_over(&(info.clone() * chi2_per_dof.recip()), &acts);
     let (engine, steady) = model_error(problem, &theta, data, &d, &noise, &v, &residual)?;
     let estimates: Vec<Estimate> = (0..COUNT)
         .map(|i| {
@@ -284,6 +285,7 @@ pub fn identify(
                 sigma_held: cov[(i, i)].max(0.0).sqrt() * p.tolerance_si * p.per_si,
                 tolerance: p.tolerance_si * p.per_si,
                 identifiable,
+                applies: acts[i],
                 engine_shift: shown(engine[i] * p.tolerance_si),
                 transient_shift: shown(steady[i] * p.tolerance_si),
             }
@@ -311,6 +313,30 @@ pub fn identify(
         physics: problem.physics_runs(),
         wall_s: wall.elapsed().as_secs_f64(),
     })
+}
+
+/// The inverse of `info` over the parameters that act (`acts`): infinite on the
+/// diagonal of the others (and everywhere where that part is singular), so that their
+/// σ is and nothing correlates with them.
+fn inverse_over(info: &DMatrix<f64>, acts: &[bool; COUNT]) -> DMatrix<f64> {
+    let index: Vec<usize> = (0..COUNT).filter(|&i| acts[i]).collect();
+    let sub = DMatrix::from_fn(index.len(), index.len(), |a, b| info[(index[a], index[b])]);
+    let Some(inverse) = sub.try_inverse() else {
+        return DMatrix::from_element(COUNT, COUNT, f64::INFINITY);
+    };
+    let mut full = DMatrix::from_fn(COUNT, COUNT, |i, j| {
+        if i == j && !acts[i] {
+            f64::INFINITY
+        } else {
+            0.0
+        }
+    });
+    for (a, &i) in index.iter().enumerate() {
+        for (b, &j) in index.iter().enumerate() {
+            full[(i, j)] = inverse[(a, b)];
+        }
+    }
+    full
 }
 
 /// The correlation matrix of the covariance `full` (0 where a variance is not finite)
@@ -364,11 +390,9 @@ pub fn bound(
     let noise = predicted_noise(spec, rate_hz, problem.scenario.simulation.dt_s);
     let d = problem.sensitivities(&theta, &times)?;
     let info = information(&d, &noise);
-    let (_, unidentified, _) = split(&info, &[true; COUNT]);
-    let cov = info
-        .clone()
-        .try_inverse()
-        .unwrap_or_else(|| DMatrix::from_element(COUNT, COUNT, f64::INFINITY));
+    let acts = problem.acts();
+    let (_, unidentified, _) = split(&info, &acts);
+    let cov = inverse_over(&info, &acts);
     let sigma = (0..COUNT)
         .map(|i| cov[(i, i)].max(0.0).sqrt() * PARAMETERS[i].tolerance_si * PARAMETERS[i].per_si)
         .collect();

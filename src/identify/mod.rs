@@ -64,4 +64,4 @@ pub use estimate::*;
 pub use fit::{bound, identify};
 pub use noise::{ChannelNoise, Noise, measured_noise, predicted_noise};
 pub use parameters::*;
-pub use problem::{Data, Problem};
+pub use problem::{Data, FRICTION_DT_S, Problem};

@@ -1,7 +1,7 @@
 //! The identification's problem: the twin as a function of the parameters (the physics
-//! re-run only when the card's interval or the servos' gain moves, cached by their
-//! value; the sensor's parameters re-read the stored motion), its residual against the
-//! record and its derivatives.
+//! re-run only when the card's interval, the servos' gain or the joints' friction moves,
+//! cached by their value; the sensor's parameters re-read the stored motion), its
+//! residual against the record and its derivatives.
 
 use std::sync::{Arc, Mutex};
 
@@ -27,10 +27,21 @@ pub struct Data {
     pub values: [Vec<f64>; 6],
 }
 
-/// The parameters a physics run depends on: the card's interval and the gain scale.
-pub(super) type PhysicsKey = (f64, f64);
+/// The parameters a physics run depends on: the card's interval, the gain scale and
+/// the friction scale (where it acts on the rig).
+pub(super) type PhysicsKey = [f64; 3];
+/// The parameters that move the plate, in [`PhysicsKey`]'s order.
+const PHYSICS: [usize; 3] = [INTERVAL, SERVO_GAIN, JOINT_FRICTION];
 /// A physics run's plate, one motion per step, shared between the fit's threads.
 pub(super) type Motion = Arc<Vec<PlateMotion>>;
+
+/// The fit's physics step on a rig with Coulomb friction, at most (s). At the default
+/// 1 ms the twin's joints stick and slip at its steps' ends (`tests/physics_reference.rs`,
+/// FRICTION_ACCEL_SHORTFALL_M_S2: 31 mm/s² on az against a converged MuJoCo), and a fit
+/// of MuJoCo's record of such a rig there walks off: the DAQ's start by 82σ, the clock
+/// by 18σ, the friction by 4.5σ; at 0.25 ms every parameter is within 2.7σ or named
+/// (`tests/identification.rs`). It costs the fit four times the physics there.
+pub const FRICTION_DT_S: f64 = 0.25e-3;
 
 impl Data {
     /// The samples whose time less `offset_s` lies within [0, `duration_s`]: the move,
@@ -49,14 +60,18 @@ impl Data {
 /// The twin as a function of the parameters.
 pub struct Problem<'a> {
     pub(super) model: &'a RigModel,
-    pub(super) scenario: &'a Scenario,
+    /// The scenario, its physics step at most [`FRICTION_DT_S`] on a rig with Coulomb
+    /// friction.
+    pub(super) scenario: Scenario,
     pub(super) trajectory: Trajectory,
     pub(super) table: SetpointTable,
     /// The noiseless sensor with the scenario's assumptions.
     pub(super) base: ImuSpec,
     /// How long each physics run lasts from the card's start (s).
     pub(super) simulate_s: f64,
-    /// Physics runs made, by (interval, gain scale).
+    /// Which parameters act on this rig ([`Problem::acts`]).
+    acts: [bool; COUNT],
+    /// Physics runs made, by their parameters.
     pub(super) cache: Mutex<Vec<(PhysicsKey, Motion)>>,
     /// Physics runs and their wall time (s).
     pub(super) physics: Mutex<(usize, f64)>,
@@ -64,10 +79,11 @@ pub struct Problem<'a> {
 
 impl<'a> Problem<'a> {
     /// The twin of `scenario` (its assumptions the starting point), simulated for
-    /// `simulate_s` from the card's start.
+    /// `simulate_s` from the card's start; on a rig whose URDF declares Coulomb
+    /// friction, at a physics step of at most [`FRICTION_DT_S`].
     pub fn new(
         model: &'a RigModel,
-        scenario: &'a Scenario,
+        scenario: &Scenario,
         simulate_s: f64,
     ) -> Result<Self, StudyError> {
         let spec = scenario.sensor.as_ref().ok_or(StudyError::NoSensor)?;
@@ -80,8 +96,15 @@ impl<'a> Problem<'a> {
             triad.bias_instability = 0.0;
         }
         base.daq.quantise = false;
+        let mut acts = [true; COUNT];
+        acts[JOINT_FRICTION] = model.joints.iter().any(|j| j.dynamics.friction != 0.0);
+        let mut scenario = scenario.clone();
+        if acts[JOINT_FRICTION] {
+            scenario.simulation.dt_s = scenario.simulation.dt_s.min(FRICTION_DT_S);
+        }
         Ok(Self {
             model,
+            acts,
             scenario,
             trajectory,
             table,
@@ -92,6 +115,13 @@ impl<'a> Problem<'a> {
         })
     }
 
+    /// Which parameters act on this rig: all but the friction scale where the URDF
+    /// declares no Coulomb friction (a scale of nothing, not fitted and not reported
+    /// as a direction the record leaves open).
+    pub fn acts(&self) -> [bool; COUNT] {
+        self.acts
+    }
+
     /// The parameters the scenario assumes, with `time_offset_s` for the record's start.
     pub fn assumed(&self, time_offset_s: f64) -> [f64; COUNT] {
         let mut theta = [0.0; COUNT];
@@ -99,6 +129,7 @@ impl<'a> Problem<'a> {
         theta[INTERVAL] = self.scenario.controller.actual_interval_s;
         theta[SERVO_GAIN] = 1.0;
         theta[TIME_OFFSET] = time_offset_s;
+        theta[JOINT_FRICTION] = self.scenario.simulation.joint_friction_scale;
         for i in 0..3 {
             theta[POSITION + i] = s.plate_from_sensor.translation.vector[i];
             theta[ACCEL_BIAS + i] = s.accel.bias[i];
@@ -124,10 +155,11 @@ impl<'a> Problem<'a> {
     }
 
     /// The scenario with the physics parameters of `theta`: the card at the fitted
-    /// interval, every PD gain scaled.
+    /// interval, every PD gain scaled, the Coulomb friction scaled (at least none).
     pub fn physics_scenario(&self, theta: &[f64; COUNT]) -> Scenario {
         let mut s = self.scenario.clone();
         s.controller.actual_interval_s = theta[INTERVAL];
+        s.simulation.joint_friction_scale = theta[JOINT_FRICTION].max(0.0);
         let g = &mut s.simulation.gains;
         let k = theta[SERVO_GAIN];
         g.prismatic_kp_n_m *= k;
@@ -137,9 +169,20 @@ impl<'a> Problem<'a> {
         s
     }
 
-    /// The plate's motion at the interval and gain of `theta`, run once per value.
+    /// What the physics run of `theta` depends on: its physics parameters that act,
+    /// the friction scale at least none (the others at their assumed values).
+    fn physics_key(&self, theta: &[f64; COUNT]) -> PhysicsKey {
+        let assumed = self.assumed(0.0);
+        PHYSICS.map(|i| match (self.acts[i], i) {
+            (false, _) => assumed[i],
+            (true, JOINT_FRICTION) => theta[i].max(0.0),
+            (true, _) => theta[i],
+        })
+    }
+
+    /// The plate's motion at the physics parameters of `theta`, run once per value.
     fn motion(&self, theta: &[f64; COUNT]) -> Result<Motion, StudyError> {
-        let key = (theta[INTERVAL], theta[SERVO_GAIN]);
+        let key = self.physics_key(theta);
         if let Some((_, m)) = self
             .cache
             .lock()
@@ -149,15 +192,19 @@ impl<'a> Problem<'a> {
         {
             return Ok(m.clone());
         }
-        if !(key.0 > 0.0 && key.1 > 0.0) {
+        if !(key[0] > 0.0 && key[1] > 0.0) {
             return Err(StudyError::Failed(format!(
                 "the fit left the rig: interval {} ms, servo gain scale {}",
-                key.0 * 1e3,
-                key.1
+                key[0] * 1e3,
+                key[1]
             )));
         }
         let wall = std::time::Instant::now();
-        let scenario = self.physics_scenario(theta);
+        let mut at_key = *theta;
+        for (i, v) in PHYSICS.into_iter().zip(key) {
+            at_key[i] = v;
+        }
+        let scenario = self.physics_scenario(&at_key);
         let card = Card::load(
             self.model,
             &self.trajectory,
@@ -269,20 +316,19 @@ impl<'a> Problem<'a> {
     }
 
     /// The derivatives of the twin's reading at `times_s` along each parameter in
-    /// tolerance units, by central differences of one tolerance (the interval and the
-    /// gain re-run the physics, in parallel): per parameter, per channel, per sample.
+    /// tolerance units, by central differences of one tolerance (the parameters that
+    /// move the plate of [`PHYSICS_DIFFERENCE`], re-running the physics in parallel;
+    /// zero along a parameter that does not act): per parameter, per channel, per
+    /// sample.
     pub fn sensitivities(
         &self,
         theta: &[f64; COUNT],
         times_s: &[f64],
     ) -> Result<Vec<[Vec<f64>; 6]>, StudyError> {
         // The step of the central difference, in tolerances.
+        let moves = |i: usize| PARAMETERS[i].moves_plate && self.acts[i];
         let h = |i: usize| {
-            if PARAMETERS[i].moves_plate {
-                PHYSICS_DIFFERENCE
-            } else {
-                1.0
-            }
+            if moves(i) { PHYSICS_DIFFERENCE } else { 1.0 }
         };
         let shifted = |i: usize, sign: f64| {
             let mut t = *theta;
@@ -293,7 +339,7 @@ impl<'a> Problem<'a> {
         let runs: Vec<[f64; COUNT]> = std::iter::once(*theta)
             .chain(
                 (0..COUNT)
-                    .filter(|&i| PARAMETERS[i].moves_plate)
+                    .filter(|&i| moves(i))
                     .flat_map(|i| [shifted(i, 1.0), shifted(i, -1.0)]),
             )
             .collect();
@@ -303,6 +349,9 @@ impl<'a> Problem<'a> {
         (0..COUNT)
             .into_par_iter()
             .map(|i| {
+                if !self.acts[i] {
+                    return Ok(std::array::from_fn(|_| vec![0.0; times_s.len()]));
+                }
                 let (up, down) = (shifted(i, 1.0), shifted(i, -1.0));
                 let (a, b) = (self.predict(&up, times_s)?, self.predict(&down, times_s)?);
                 Ok(std::array::from_fn(|c| {

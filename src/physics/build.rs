@@ -8,7 +8,7 @@ use rapier3d_f64::prelude::*;
 
 use super::{Actuator, PhysicsError, SimOptions, SimRig};
 use crate::model::kinematics::{self, JointState, Pose as PlatePose};
-use crate::model::{JointKind, RigModel};
+use crate::model::{JointDynamics, JointKind, RigModel};
 use crate::pipeline::feedforward;
 use crate::units::{pose_to_glam, pose_to_na, to_glam};
 
@@ -74,7 +74,7 @@ impl SimRig {
         let joint_handles = insert_tree_joints(&mut world, model, &bodies, &ball_joints)?;
         let ball_handle = insert_ball(&mut world, model, &bodies, &ball_joints)?;
         let closures = insert_closures(&mut world, model, &bodies);
-        let actuators = actuators(model, &bodies, &joint_handles);
+        let actuators = actuators(model, &bodies, &joint_handles, &options);
 
         let open_legs = (0..3)
             .filter(|&i| i != model.tree_leg)
@@ -374,11 +374,12 @@ fn insert_closures(
 }
 
 /// The six actuators in q order: three prismatics, then three active revolutes, with
-/// their URDF effort and velocity limits.
+/// their URDF effort and velocity limits and friction (its Coulomb part scaled by `options`).
 fn actuators(
     model: &RigModel,
     bodies: &[Option<RigidBodyHandle>],
     joint_handles: &[Option<MultibodyJointHandle>],
+    options: &SimOptions,
 ) -> Vec<Actuator> {
     let body = |i: usize| bodies[i].expect("kept link");
     let mut actuators = Vec::new();
@@ -399,7 +400,10 @@ fn actuators(
                 prismatic,
                 effort: limit.effort,
                 velocity_limit: limit.velocity,
-                friction: j.dynamics,
+                friction: JointDynamics {
+                    friction: j.dynamics.friction * options.joint_friction_scale,
+                    ..j.dynamics
+                },
             });
         }
     }

@@ -30,6 +30,12 @@ pub struct SimOptions {
     /// drifts 16 µm in 0.3 s with 2 substeps of 1 constraint iteration and the
     /// projection, 0.25 µm without.
     pub project_closures: bool,
+    /// What the actuated joints' Coulomb friction (URDF `<dynamics friction>`) is
+    /// multiplied by (default 1): `twin compare` fits it on a rig whose URDF declares
+    /// Coulomb friction and writes it into `fitted.toml`. Their viscous damping is
+    /// the URDF's: a sensor's record alone does not determine it (README, "Joint
+    /// friction").
+    pub joint_friction_scale: f64,
     /// Servo gains.
     pub gains: ServoGains,
 }
@@ -42,6 +48,7 @@ impl Default for SimOptions {
             solver_iterations: 1,
             constraint_iterations: 4,
             project_closures: false,
+            joint_friction_scale: 1.0,
             gains: ServoGains::default(),
         }
     }
@@ -58,6 +65,7 @@ pub struct SimulationToml {
     solver_iterations: Option<usize>,
     constraint_iterations: Option<usize>,
     project_closures: Option<bool>,
+    joint_friction_scale: Option<f64>,
 }
 
 impl SimulationToml {
@@ -72,7 +80,8 @@ impl SimulationToml {
     }
 
     /// The physics options, with `gains` for the servos: dt > 0 and at least one
-    /// substep and one constraint iteration; [`SimOptions::default`] where not given.
+    /// substep and one constraint iteration, the friction scale ≥ 0;
+    /// [`SimOptions::default`] where not given.
     pub fn options(&self, gains: ServoGains) -> Result<SimOptions, Invalid> {
         let defaults = SimOptions::default();
         let at_least_one = |key: &str, v: Option<usize>, default: usize| match v {
@@ -96,6 +105,10 @@ impl SimulationToml {
                 defaults.constraint_iterations,
             )?,
             project_closures: self.project_closures.unwrap_or(defaults.project_closures),
+            joint_friction_scale: match self.joint_friction_scale {
+                None => defaults.joint_friction_scale,
+                Some(v) => config::non_negative("joint_friction_scale", v)?,
+            },
             gains,
             ..defaults
         })
