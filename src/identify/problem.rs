@@ -169,12 +169,11 @@ impl<'a> Problem<'a> {
         s
     }
 
-    /// What the physics run of `theta` depends on: its physics parameters that act,
-    /// the friction scale at least none (the others at their assumed values).
+    /// What the physics run of `theta` depends on: its physics parameters, the
+    /// friction scale at least none and nothing where it does not act.
     fn physics_key(&self, theta: &[f64; COUNT]) -> PhysicsKey {
-        let assumed = self.assumed(0.0);
         PHYSICS.map(|i| match (self.acts[i], i) {
-            (false, _) => assumed[i],
+            (false, _) => 0.0,
             (true, JOINT_FRICTION) => theta[i].max(0.0),
             (true, _) => theta[i],
         })
@@ -200,11 +199,7 @@ impl<'a> Problem<'a> {
             )));
         }
         let wall = std::time::Instant::now();
-        let mut at_key = *theta;
-        for (i, v) in PHYSICS.into_iter().zip(key) {
-            at_key[i] = v;
-        }
-        let scenario = self.physics_scenario(&at_key);
+        let scenario = self.physics_scenario(theta);
         let card = Card::load(
             self.model,
             &self.trajectory,
