@@ -385,13 +385,21 @@ fn print_summary(
         "parameter", "assumed", "fitted", "1σ", "1σ held", "tolerance"
     );
     for e in &ident.estimates {
+        // A parameter that does not act on the rig has no σ to show.
+        let sigma = |s: f64| {
+            if e.applies {
+                format!("{s:.4}")
+            } else {
+                "—".into()
+            }
+        };
         println!(
-            "{:<28} {:>12.5} {:>12.5} {:>10.4} {:>10.4} {:>10.4}{}",
+            "{:<28} {:>12.5} {:>12.5} {:>10} {:>10} {:>10.4}{}",
             e.key,
             e.assumed,
             e.fitted,
-            e.sigma,
-            e.sigma_held,
+            sigma(e.sigma),
+            sigma(e.sigma_held),
             e.tolerance,
             if e.identifiable {
                 ""
