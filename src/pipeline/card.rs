@@ -7,34 +7,15 @@
 //! The card's output is what the servos (simulated or real) are asked to follow, with
 //! the feed-forward efforts loaded beside the points ([`Card::with_feedforward`]).
 
-use ndarray::{Array1, Array2, Ix2, OwnedRepr};
-use ndarray_interp::interp1d::cubic_spline::{
-    BoundaryCondition, CubicSpline, CubicSplineStrategy, RowBoundary, SingleBoundary,
-};
-use ndarray_interp::interp1d::{Interp1D, Interp1DBuilder};
 use serde::Deserialize;
-use splines::{Interpolation as SplineKind, Key, Spline};
 
+use super::curve::Curve;
+pub use super::curve::Interpolation;
 use super::feedforward;
 use super::profile::Trajectory;
 use super::setpoints::SetpointTable;
 use crate::config::{self, Invalid};
 use crate::model::{RigModel, kinematics};
-
-/// The motion card's interpolation between buffered contour points.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Interpolation {
-    /// A cubic (Catmull–Rom) spline through the points: continuous velocity, but an
-    /// acceleration that is linear in each interval and jumps at every point.
-    Cubic,
-    /// A C² cubic spline through the points (continuous acceleration), the card
-    /// starting from rest (zero slope at the first point, which the card held) and
-    /// not-a-knot at the last: what a contouring that splines its whole buffer gives.
-    C2Cubic,
-    /// Straight lines between points.
-    Linear,
-}
 
 /// The motion controller (DIGEST §6, stage 4: NI PCI-7356 in contoured-move mode).
 #[derive(Clone, Debug, PartialEq)]
@@ -232,20 +213,6 @@ impl ControllerToml {
     }
 }
 
-/// A C² cubic spline over time through rows of six values.
-type C2Spline =
-    Interp1D<OwnedRepr<f64>, OwnedRepr<f64>, Ix2, CubicSplineStrategy<OwnedRepr<f64>, Ix2>>;
-
-/// How the card joins its points: per actuated joint over played time.
-#[derive(Clone, Debug)]
-enum Curve {
-    /// The `splines` crate's Catmull–Rom or linear keys, one spline per joint.
-    Keys(Vec<Spline<f64, f64>>),
-    /// One C² cubic spline through all six columns (`ndarray-interp`; shared, as the
-    /// crate's interpolator is not `Clone`).
-    C2(std::sync::Arc<C2Spline>),
-}
-
 /// The motion card loaded with one set-point table.
 #[derive(Clone, Debug)]
 pub struct Card {
@@ -273,15 +240,7 @@ impl Card {
     pub fn new(table: &SetpointTable, controller: &Controller) -> Self {
         let dt = controller.actual_interval_s;
         let n = table.points.len();
-        let curve = match controller.interpolation {
-            Interpolation::C2Cubic if n >= 3 => {
-                Curve::C2(std::sync::Arc::new(c2_spline(table, dt)))
-            }
-            Interpolation::Linear | Interpolation::C2Cubic => {
-                Curve::Keys(key_splines(table, dt, SplineKind::Linear))
-            }
-            Interpolation::Cubic => Curve::Keys(key_splines(table, dt, SplineKind::CatmullRom)),
-        };
+        let curve = Curve::new(table, dt, controller.interpolation);
         let last = table.points.last().copied().unwrap_or([0.0; 6]);
         Self {
             first: table.points.first().copied().unwrap_or([0.0; 6]),
@@ -499,23 +458,7 @@ impl Card {
         if t_s >= self.duration_s() {
             return self.last;
         }
-        let t = t_s.max(0.0);
-        let mut out = [0.0; 6];
-        match &self.curve {
-            Curve::Keys(splines) => {
-                for (o, spline) in out.iter_mut().zip(splines) {
-                    *o = spline.clamped_sample(t).unwrap_or(0.0);
-                }
-            }
-            Curve::C2(spline) => {
-                if let Ok(row) = spline.interp(t) {
-                    for (o, v) in out.iter_mut().zip(row.iter()) {
-                        *o = *v;
-                    }
-                }
-            }
-        }
-        out
+        self.curve.at(t_s.max(0.0))
     }
 }
 
@@ -528,51 +471,4 @@ pub struct Corner {
     pub rate: [f64; 6],
     /// The jump of the set-point's acceleration (m/s², rad/s²).
     pub acceleration: [f64; 6],
-}
-
-/// One `splines` spline per joint through the points at k · `dt`, with a point beyond
-/// each end on the chord's extension.
-fn key_splines(
-    table: &SetpointTable,
-    dt: f64,
-    kind: SplineKind<f64, f64>,
-) -> Vec<Spline<f64, f64>> {
-    let n = table.points.len();
-    (0..6)
-        .map(|c| {
-            let value = |k: usize| table.points[k][c];
-            let mut keys: Vec<Key<f64, f64>> = (0..n)
-                .map(|k| Key::new(k as f64 * dt, value(k), kind))
-                .collect();
-            if n >= 2 {
-                keys.insert(0, Key::new(-dt, 2.0 * value(0) - value(1), kind));
-                keys.push(Key::new(
-                    n as f64 * dt,
-                    2.0 * value(n - 1) - value(n - 2),
-                    kind,
-                ));
-            }
-            Spline::from_vec(keys)
-        })
-        .collect()
-}
-
-/// The C² cubic spline through the points at k · `dt` (at least three), zero slope at
-/// the first point and not-a-knot at the last.
-fn c2_spline(table: &SetpointTable, dt: f64) -> C2Spline {
-    let n = table.points.len();
-    let data = Array2::from_shape_fn((n, 6), |(k, c)| table.points[k][c]);
-    let x = Array1::from_shape_fn(n, |k| k as f64 * dt);
-    let boundary = BoundaryCondition::Individual(Array2::from_elem(
-        (1, 6),
-        RowBoundary::Mixed {
-            left: SingleBoundary::Clamped,
-            right: SingleBoundary::NotAKnot,
-        },
-    ));
-    Interp1DBuilder::new(data)
-        .x(x)
-        .strategy(CubicSpline::new().boundary(boundary))
-        .build()
-        .expect("at least three points at increasing times")
 }
