@@ -515,6 +515,37 @@ const FRICTION_CASE: CardCase = CardCase {
 /// the friction moves the reading by 199 mm/s²), against [`CORNER_ACCEL_RMS_M_S2`].
 const FRICTION_ACCEL_SHORTFALL_M_S2: f64 = 3.2e-2;
 
+/// `simulation.joint_friction_scale` (the fitted `joint_friction_scale`) is each
+/// actuated joint's URDF Coulomb friction times it, and nothing else: the rig with
+/// friction at half the scale runs as its URDF written with half the friction, to the
+/// last bit, and not as at the full scale.
+#[test]
+fn the_friction_scale_is_the_urdfs_friction_times_it() {
+    let urdf = std::fs::read_to_string(root().join(FRICTION_CASE.urdf)).unwrap();
+    let halved = urdf
+        .replace(r#"friction="1.5""#, r#"friction="0.75""#)
+        .replace(r#"friction="0.15""#, r#"friction="0.075""#);
+    assert_ne!(urdf, halved);
+    let scenario = Scenario::load(root().join("scenarios/mixed6.toml")).unwrap();
+    let joints = |urdf: &str, scale: f64| -> Vec<[f64; 6]> {
+        let model = RigModel::from_urdf_str(urdf, FRICTION_CASE.urdf).unwrap();
+        let trajectory = profile::integrate(&scenario.profile, &model.geometry.home).unwrap();
+        let plan = setpoints::plan(&model, &trajectory, scenario.controller.contour_interval_s);
+        let card = Card::new(&plan.setpoints, &scenario.controller);
+        let options = SimOptions {
+            joint_friction_scale: scale,
+            ..scenario.simulation
+        };
+        let mut rig = SimRig::new(&model, &trajectory.samples[0].pose, options).unwrap();
+        let run: SimRun = physics::simulate(&mut rig, &card, 0.5);
+        assert!(run.error.is_none(), "{:?}", run.error);
+        run.samples.iter().map(|s| s.report.position).collect()
+    };
+    let half = joints(&halved, 1.0);
+    assert_eq!(joints(&urdf, 0.5), half);
+    assert_ne!(joints(&urdf, 1.0), half);
+}
+
 /// The rig with friction at an eighth of the default step: the friction's model is
 /// MuJoCo's, and what is left at the default step is when its events fall. Measured
 /// 1.3 / 1.6 / 6.2 mm/s².
