@@ -317,7 +317,7 @@ pub fn identify(
 
 /// The inverse of `info` over the parameters that act (`acts`): infinite on the
 /// diagonal of the others (and everywhere where that part is singular), so that their
-/// σ is and nothing correlates with them.
+/// σ is infinite and nothing correlates with them.
 fn inverse_over(info: &DMatrix<f64>, acts: &[bool; COUNT]) -> DMatrix<f64> {
     let index: Vec<usize> = (0..COUNT).filter(|&i| acts[i]).collect();
     let sub = DMatrix::from_fn(index.len(), index.len(), |a, b| info[(index[a], index[b])]);
