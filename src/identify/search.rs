@@ -15,6 +15,8 @@
 //! where their χ² differ by less than χ²'s own spread, √(2 m) for m residual samples:
 //! the record cannot tell them apart, and the fit is started from the best.
 
+use rayon::prelude::*;
+
 use super::noise::predicted_noise;
 use crate::scenario::Scenario;
 use crate::study::{Row, StudyError};
@@ -135,7 +137,8 @@ impl Stretched<'_> {
         let dt = self.times[1] - self.times[0];
         let steps = (window_s / dt).ceil() as i64;
         let at = |k: i64| offset_s + k as f64 * dt;
-        let cost = |k: i64| self.chi2(interval_s, at(k), every);
+        let costs = self.costs(interval_s, offset_s, steps + 1, every);
+        let cost = |k: i64| costs[(k + steps + 1) as usize];
         let (k, c1) = (-steps..=steps)
             .map(|k| (k, cost(k)))
             .min_by(|a, b| a.1.total_cmp(&b.1))
@@ -153,6 +156,42 @@ impl Stretched<'_> {
             offset_s,
             chi2: self.chi2(interval_s, offset_s, every),
         }
+    }
+
+    /// χ² at clock `interval_s` of every start `offset_s` + j·dt on the record's grid,
+    /// j = −`steps`…`steps`, over every `every`-th sample, scaled to the whole record,
+    /// as [`Stretched::chi2`] gives each. The start moving by a sample moves the
+    /// stretched twin by one sample of the record's grid, so the twin is read there
+    /// once and each start's residual is the record less it shifted.
+    fn costs(&self, interval_s: f64, offset_s: f64, steps: i64, every: usize) -> Vec<f64> {
+        let stretch = self.assumed_s / interval_s;
+        let (t0, dt) = (self.times[0], self.times[1] - self.times[0]);
+        let n = self.times.len();
+        let lags = 2 * steps as usize + 1;
+        let mut costs = vec![0.0; lags];
+        let kept: Vec<usize> = (0..n).step_by(every).collect();
+        for c in 0..6 {
+            // twin[m + steps] is the twin at the record's sample m − j of start j.
+            let twin: Vec<f64> = (-steps..n as i64 + steps)
+                .map(|m| {
+                    let t = (t0 + m as f64 * dt - offset_s) * stretch;
+                    self.twin.at(t, |row| row.recorded[c])
+                })
+                .collect();
+            let weight = every as f64 / self.sigma[c].powi(2);
+            for (lag, cost) in costs.iter_mut().enumerate() {
+                // Start j = lag − steps: the record's sample k against twin[k − j + steps].
+                let shift = 2 * steps as usize - lag;
+                let (mut sum, mut squares) = (0.0, 0.0);
+                for &k in &kept {
+                    let r = self.values[c][k] - twin[k + shift];
+                    sum += r;
+                    squares += r * r;
+                }
+                *cost += (squares - sum * sum / kept.len() as f64) * weight;
+            }
+        }
+        costs
     }
 }
 
@@ -193,6 +232,7 @@ pub fn clock(
     let half = (assumed_interval_s * SPAN / step).ceil() as i64;
     let window = 0.5 * duration_s * SPAN + 0.01;
     let grid: Vec<Minimum> = (-half..=half)
+        .into_par_iter()
         .map(|k| {
             s.best_start(
                 assumed_interval_s + k as f64 * step,
