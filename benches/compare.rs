@@ -1,9 +1,12 @@
-//! `twin compare` of the mixed six-axis record (`tests/fixtures/records/mixed6_500hz.csv`,
-//! 500 Hz, the fit included; target ≤ 10 s on the two cores): the whole command as a
-//! user runs it (alignment, identification, the fitted twin's budget, the
-//! identification test's design, the files), and the alignment with the identification
-//! alone, whose split between physics re-runs and the rest is printed. Run with
-//! `cargo bench --bench compare`.
+//! `twin compare` end to end, as a user runs it (alignment, clock search,
+//! identification, the fitted twin's budget, the identification test's design, the
+//! files), on records the twin did not write (issue #25, item 7: on this machine's two
+//! cores the mixed test's record ≤ 5 s, the designed 12 s test's ≤ 20 s): MuJoCo's
+//! 1 kHz record of the mixed test (`tests/reference/mujoco/foreign_mixed6_1khz.csv`) and
+//! of the designed test (`foreign_designed.csv`, `scenarios/identify_mixed6.toml`); and
+//! on the twin's own 500 Hz fixture of the mixed test the alignment with the
+//! identification alone, whose split between physics re-runs and the rest is printed.
+//! Run with `cargo bench --bench compare`.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -21,6 +24,30 @@ const RECORD: &str = concat!(
     "/tests/fixtures/records/mixed6_500hz.csv"
 );
 const SCENARIO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/mixed6.toml");
+const FOREIGN_MIXED: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/reference/mujoco/foreign_mixed6_1khz.csv"
+);
+const FOREIGN_DESIGNED: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/reference/mujoco/foreign_designed.csv"
+);
+const DESIGNED: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/scenarios/identify_mixed6.toml"
+);
+
+/// `twin compare RECORD --scenario SCENARIO --out OUT`, as a user runs it.
+fn twin_compare(record: &str, scenario: &str, out: &Path) {
+    let status = Command::new(env!("CARGO_BIN_EXE_twin"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["compare", record, "--scenario", scenario, "--out"])
+        .arg(out)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .expect("twin runs");
+    assert!(status.success());
+}
 
 fn identified(model: &RigModel, scenario: &Scenario) -> identify::Identification {
     let channels = record::load(Path::new(RECORD), &CaptureToml::default()).expect("record");
@@ -46,18 +73,21 @@ fn compare_benches(c: &mut Criterion) {
         b.iter(|| identified(&model, black_box(&mixed6)))
     });
     let out = std::env::temp_dir().join(format!("twin-bench-compare-{}", std::process::id()));
-    group.bench_function("twin_compare_mixed6_record_end_to_end", |b| {
-        b.iter(|| {
-            let status = Command::new(env!("CARGO_BIN_EXE_twin"))
-                .current_dir(env!("CARGO_MANIFEST_DIR"))
-                .args(["compare", RECORD, "--scenario", SCENARIO, "--out"])
-                .arg(&out)
-                .stdout(std::process::Stdio::null())
-                .status()
-                .expect("twin runs");
-            assert!(status.success());
-        })
-    });
+    for (name, record, scenario) in [
+        ("twin_compare_mixed6_record_end_to_end", RECORD, SCENARIO),
+        (
+            "twin_compare_foreign_mixed6_1khz_end_to_end",
+            FOREIGN_MIXED,
+            SCENARIO,
+        ),
+        (
+            "twin_compare_foreign_designed_end_to_end",
+            FOREIGN_DESIGNED,
+            DESIGNED,
+        ),
+    ] {
+        group.bench_function(name, |b| b.iter(|| twin_compare(record, scenario, &out)));
+    }
     group.finish();
     std::fs::remove_dir_all(&out).ok();
 }

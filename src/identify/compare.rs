@@ -139,22 +139,6 @@ pub fn record_data(
     })
 }
 
-/// The alignment's cost at offset `tau`: per channel the variance of the residual over
-/// the record, weighed by the prediction's.
-fn misfit(record: &[Vec<f64>], times: &[f64], twin: &Signal, weights: &[f64; 6], tau: f64) -> f64 {
-    (0..6)
-        .map(|c| {
-            let r: Vec<f64> = times
-                .iter()
-                .zip(&record[c])
-                .map(|(&t, &v)| v - twin.at(t - tau, |row| row.recorded[c]))
-                .collect();
-            let mean = r.iter().sum::<f64>() / r.len() as f64;
-            r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() * weights[c]
-        })
-        .sum()
-}
-
 /// Aligns and compares `record` with the twin's prediction of `scenario` (the
 /// command's frequency `omega_rad_s` for amplitude and phase).
 pub fn compare(
@@ -346,114 +330,13 @@ pub fn offset_of(
         v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64 + stated[c].sigma.powi(2)
     };
     let weights: [f64; 6] = std::array::from_fn(|c| 1.0 / spread(c));
-    align(
+    super::search::align(
         &values,
         &times,
         &twin,
         &weights,
         scenario.profile.duration_s,
     )
-}
-
-/// The record's time of the command's start: [`misfit`] least over every offset at which
-/// the command of `duration` s overlaps the record by at least half of itself, on the
-/// record's grid, then the parabola through the best and its neighbours.
-fn align(
-    values: &[Vec<f64>],
-    times: &[f64],
-    twin: &Signal,
-    weights: &[f64; 6],
-    duration: f64,
-) -> Result<f64, StudyError> {
-    let (n, start) = (times.len(), times[0]);
-    let dt = times[1] - times[0];
-    let half = 0.5 * duration.min(times[n - 1] - start);
-    let first = ((start - duration + half - start) / dt).floor() as i64;
-    let last = ((times[n - 1] - half - start) / dt).ceil() as i64;
-    let tau_of = |k: i64| start + k as f64 * dt;
-    let cost = |tau: f64| misfit(values, times, twin, weights, tau);
-    let costs = misfits(values, twin, weights, dt, first, last);
-    let best = (first..=last)
-        .zip(costs)
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(k, _)| k)
-        .ok_or_else(|| StudyError::Failed("the record does not overlap the command".into()))?;
-    let (c0, c1, c2) = (
-        cost(tau_of(best - 1)),
-        cost(tau_of(best)),
-        cost(tau_of(best + 1)),
-    );
-    let curvature = c0 - 2.0 * c1 + c2;
-    let shift = if curvature > 0.0 {
-        (0.5 * (c0 - c2) / curvature).clamp(-0.5, 0.5)
-    } else {
-        0.0
-    };
-    Ok(tau_of(best) + shift * dt)
-}
-
-/// [`misfit`] at every offset `tau` = t₀ + j·dt, j = `first`…`last`, the record
-/// starting at t₀ on a grid of `dt`: the twin at the record's sample k is then the
-/// twin at (k − j)·dt, so per channel the residual's sum of squares is Σv² − 2 Σ vₖ
-/// u₍ₖ₋ⱼ₎ + Σ u²₍ₖ₋ⱼ₎ and its sum Σv − Σu₍ₖ₋ⱼ₎, the cross-correlation by FFT
-/// (`rustfft`) and the sums of u by prefix sums: O(n log n) for every offset where
-/// misfit each costs O(n).
-fn misfits(
-    record: &[Vec<f64>],
-    twin: &Signal,
-    weights: &[f64; 6],
-    dt: f64,
-    first: i64,
-    last: i64,
-) -> Vec<f64> {
-    use rustfft::num_complex::Complex;
-    let n = record[0].len();
-    let lags = (last - first + 1) as usize;
-    // u[i] is the twin at (i − last)·dt: offset j reads u[k + last − j].
-    let len = n + lags - 1;
-    let size = len.next_power_of_two();
-    let mut planner = rustfft::FftPlanner::new();
-    let (forward, inverse) = (
-        planner.plan_fft_forward(size),
-        planner.plan_fft_inverse(size),
-    );
-    let mut costs = vec![0.0; lags];
-    for c in 0..6 {
-        let u: Vec<f64> = (0..len)
-            .map(|i| twin.at((i as f64 - last as f64) * dt, |row| row.recorded[c]))
-            .collect();
-        let padded = |x: &[f64]| -> Vec<Complex<f64>> {
-            let mut b: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new(v, 0.0)).collect();
-            b.resize(size, Complex::new(0.0, 0.0));
-            b
-        };
-        let (mut fv, mut fu) = (padded(&record[c]), padded(&u));
-        forward.process(&mut fv);
-        forward.process(&mut fu);
-        // corr[s] = Σₖ vₖ u₍ₖ₊ₛ₎: the inverse transform of conj(V)·U, over `size`.
-        let mut corr: Vec<Complex<f64>> = fv.iter().zip(&fu).map(|(a, b)| a.conj() * b).collect();
-        inverse.process(&mut corr);
-        let prefix = |f: &dyn Fn(f64) -> f64| -> Vec<f64> {
-            std::iter::once(0.0)
-                .chain(u.iter().scan(0.0, |acc, &x| {
-                    *acc += f(x);
-                    Some(*acc)
-                }))
-                .collect()
-        };
-        let (p1, p2) = (prefix(&|x| x), prefix(&|x| x * x));
-        let sum_v: f64 = record[c].iter().sum();
-        let sum_vv: f64 = record[c].iter().map(|v| v * v).sum();
-        for (lag, cost) in costs.iter_mut().enumerate() {
-            let s = lags - 1 - lag;
-            let cross = corr[s].re / size as f64;
-            let (su, suu) = (p1[s + n] - p1[s], p2[s + n] - p2[s]);
-            let residual_sum = sum_v - su;
-            let squares = sum_vv - 2.0 * cross + suu;
-            *cost += (squares - residual_sum * residual_sum / n as f64) * weights[c];
-        }
-    }
-    costs
 }
 
 /// The largest peak of `x`'s amplitude spectrum above 0 Hz (`rustfft`, mean removed,

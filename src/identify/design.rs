@@ -18,6 +18,8 @@
 
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use crate::identify::{self, COUNT, PARAMETERS, Problem, Unidentified};
 use crate::model::RigModel;
 use crate::scenario::Scenario;
@@ -122,55 +124,59 @@ pub fn design(model: &RigModel, base_path: &Path, out_path: &Path) -> Result<Des
         .daq
         .sample_rate_hz;
 
-    let mut last = None;
-    for duration_s in DURATIONS_S {
-        let omega = frequencies(duration_s);
-        let mut scale = 1.0;
-        for _ in 0..8 {
-            let text = scenario_text(&base, &table, duration_s, &omega, scale);
-            let scenario = Scenario::parse(
-                &scenario_text(&base, &loaded, duration_s, &omega, scale),
-                &out_path.display().to_string(),
-            )
-            .map_err(|e| failed(format!("the designed test: {e}")))?;
-            let simulate_s = duration_s * scenario.controller.actual_interval_s
-                / scenario.controller.contour_interval_s
-                + 0.1;
-            let problem = match Problem::new(model, &scenario, simulate_s) {
-                Err(StudyError::Unsafe(_)) => {
-                    scale *= SHRINK;
-                    continue;
-                }
-                other => other?,
-            };
-            let (sigma, unidentified) = identify::bound(&problem, rate_hz, duration_s)?;
-            let meets_tolerances = (0..COUNT).all(|i| {
-                let p = PARAMETERS[i];
-                !p.required || sigma[i] * SIGMAS_WITHIN_TOLERANCE <= p.tolerance_si * p.per_si
-            }) && unidentified.is_empty();
-            let design = Design {
-                text,
-                scenario,
-                duration_s,
-                omega_rad_s: omega,
-                amplitude_scale: scale,
-                sigma,
-                unidentified,
-                meets_tolerances,
-            };
-            if design.meets_tolerances {
-                return Ok(design);
+    // Every duration's test at once (each a few physics runs; the two cores share
+    // them), then the first that meets every tolerance, or the longest.
+    let designs = DURATIONS_S
+        .par_iter()
+        .map(|&duration_s| {
+            let omega = frequencies(duration_s);
+            let mut scale = 1.0;
+            for _ in 0..8 {
+                let text = scenario_text(&base, &table, duration_s, &omega, scale);
+                let scenario = Scenario::parse(
+                    &scenario_text(&base, &loaded, duration_s, &omega, scale),
+                    &out_path.display().to_string(),
+                )
+                .map_err(|e| failed(format!("the designed test: {e}")))?;
+                let simulate_s = duration_s * scenario.controller.actual_interval_s
+                    / scenario.controller.contour_interval_s
+                    + 0.1;
+                let problem = match Problem::new(model, &scenario, simulate_s) {
+                    Err(StudyError::Unsafe(_)) => {
+                        scale *= SHRINK;
+                        continue;
+                    }
+                    other => other?,
+                };
+                let (sigma, unidentified) = identify::bound(&problem, rate_hz, duration_s)?;
+                let meets_tolerances = (0..COUNT).all(|i| {
+                    let p = PARAMETERS[i];
+                    !p.required || sigma[i] * SIGMAS_WITHIN_TOLERANCE <= p.tolerance_si * p.per_si
+                }) && unidentified.is_empty();
+                return Ok(Some(Design {
+                    text,
+                    scenario,
+                    duration_s,
+                    omega_rad_s: omega,
+                    amplitude_scale: scale,
+                    sigma,
+                    unidentified,
+                    meets_tolerances,
+                }));
             }
-            last = Some(design);
-            break;
-        }
+            Ok(None)
+        })
+        .collect::<Result<Vec<Option<Design>>, StudyError>>()?;
+    let mut found: Vec<Design> = designs.into_iter().flatten().collect();
+    match found.iter().position(|d| d.meets_tolerances) {
+        Some(first) => Ok(found.swap_remove(first)),
+        None => found.pop().ok_or_else(|| {
+            StudyError::Unsafe(format!(
+                "no identification test within the rig's limits: the amplitudes were shrunk to {:.0} % of {ACCEL_MM_S2} mm/s² and {RATE_DEG_S} °/s",
+                100.0 * SHRINK.powi(8)
+            ))
+        }),
     }
-    last.ok_or_else(|| {
-        StudyError::Unsafe(format!(
-            "no identification test within the rig's limits: the amplitudes were shrunk to {:.0} % of {ACCEL_MM_S2} mm/s² and {RATE_DEG_S} °/s",
-            100.0 * SHRINK.powi(8)
-        ))
-    })
 }
 
 /// `dir` made absolute, symbolic links and `..` resolved as far as it exists.

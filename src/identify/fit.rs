@@ -1,133 +1,16 @@
-//! The fit: Levenberg–Marquardt (the `levenberg-marquardt` crate, MINPACK's `lmder`)
-//! within the directions the record determines, the split of the Fisher information
-//! into determined and held directions, the correlations and degenerate pairs, and the
-//! Cramér–Rao bound of a test not yet run ([`bound`]).
-
-use std::sync::Mutex;
+//! The fit: the identification in the directions the record determines (its descent
+//! in `descent.rs`), the split of the Fisher information into determined and held
+//! directions, the correlations and degenerate pairs, and the Cramér–Rao bound of a
+//! test not yet run ([`bound`]).
 
 use nalgebra::{DMatrix, SymmetricEigen};
-use nalgebra034 as na34;
 
+use super::descent::minimise;
 use super::estimate::*;
 use super::noise::*;
 use super::parameters::*;
 use super::problem::*;
 use crate::study::StudyError;
-
-/// The least-squares problem handed to the crate: the parameters move from `origin`
-/// along `basis` (columns, tolerance units), the residual is the whitened record
-/// less the twin.
-pub(super) struct Fit<'p, 'a> {
-    pub(super) problem: &'p Problem<'a>,
-    pub(super) data: &'p Data,
-    pub(super) noise: Noise,
-    pub(super) origin: [f64; COUNT],
-    pub(super) basis: Vec<[f64; COUNT]>,
-    pub(super) z: na34::DVector<f64>,
-    pub(super) failure: Mutex<Option<StudyError>>,
-}
-
-impl Fit<'_, '_> {
-    fn theta(&self, z: &na34::DVector<f64>) -> [f64; COUNT] {
-        let mut theta = self.origin;
-        for (b, zj) in self.basis.iter().zip(z.iter()) {
-            for i in 0..COUNT {
-                theta[i] += b[i] * zj * PARAMETERS[i].tolerance_si;
-            }
-        }
-        theta
-    }
-
-    fn fail<T>(&self, r: Result<T, StudyError>) -> Option<T> {
-        r.map_err(|e| *self.failure.lock().expect("failure") = Some(e))
-            .ok()
-    }
-}
-
-impl levenberg_marquardt::LeastSquaresProblem<f64, na34::Dyn, na34::Dyn> for Fit<'_, '_> {
-    type ResidualStorage = na34::VecStorage<f64, na34::Dyn, na34::U1>;
-    type JacobianStorage = na34::VecStorage<f64, na34::Dyn, na34::Dyn>;
-    type ParameterStorage = na34::VecStorage<f64, na34::Dyn, na34::U1>;
-
-    fn set_params(&mut self, z: &na34::DVector<f64>) {
-        self.z.copy_from(z);
-    }
-
-    fn params(&self) -> na34::DVector<f64> {
-        self.z.clone()
-    }
-
-    fn residuals(&self) -> Option<na34::DVector<f64>> {
-        let r = self.fail(self.problem.residual(&self.theta(&self.z), self.data))?;
-        let white: Vec<f64> = (0..6)
-            .flat_map(|c| whiten(&r[c], self.noise[c]).collect::<Vec<_>>())
-            .collect();
-        Some(na34::DVector::from_vec(white))
-    }
-
-    fn jacobian(&self) -> Option<na34::DMatrix<f64>> {
-        let d = self.fail(
-            self.problem
-                .sensitivities(&self.theta(&self.z), &self.data.times_s),
-        )?;
-        let m: usize = self.data.values.iter().map(Vec::len).sum();
-        let mut j = na34::DMatrix::zeros(m, self.basis.len());
-        let white: Vec<Vec<f64>> = d
-            .iter()
-            .map(|col| {
-                (0..6)
-                    .flat_map(|c| whiten(&col[c], self.noise[c]).collect::<Vec<_>>())
-                    .collect()
-            })
-            .collect();
-        for (col, b) in self.basis.iter().enumerate() {
-            for (i, w) in white.iter().enumerate() {
-                if b[i] != 0.0 {
-                    for (row, v) in w.iter().enumerate() {
-                        // The residual is record − twin: its derivative is −d.
-                        j[(row, col)] -= b[i] * v;
-                    }
-                }
-            }
-        }
-        Some(j)
-    }
-}
-
-/// Runs the crate's Levenberg–Marquardt from `origin` along `basis`, starting at `z0`;
-/// the parameters it ends at and its evaluations.
-pub(super) fn minimise(
-    problem: &Problem,
-    data: &Data,
-    noise: Noise,
-    origin: [f64; COUNT],
-    basis: Vec<[f64; COUNT]>,
-    z0: Vec<f64>,
-) -> Result<([f64; COUNT], usize), StudyError> {
-    let fit = Fit {
-        problem,
-        data,
-        noise,
-        origin,
-        basis,
-        z: na34::DVector::from_vec(z0),
-        failure: Mutex::new(None),
-    };
-    let (fit, report) = levenberg_marquardt::LevenbergMarquardt::new()
-        .with_xtol(1e-6)
-        .with_ftol(1e-8)
-        .minimize(fit);
-    if let Some(e) = fit.failure.lock().expect("failure").take() {
-        return Err(e);
-    }
-    if report.termination.was_usage_issue() {
-        return Err(StudyError::Failed(format!(
-            "the identification's least squares stopped: {:?}",
-            report.termination
-        )));
-    }
-    Ok((fit.theta(&fit.z), report.number_of_evaluations))
-}
 
 pub(super) fn rms_of(r: &[Vec<f64>; 6]) -> [f64; 6] {
     std::array::from_fn(|c| crate::study::rms(r[c].iter().copied()))
@@ -230,18 +113,22 @@ pub fn identify(
         .ok_or(StudyError::NoSensor)?;
     let interval = data.times_s.get(1).map_or(1.0, |t| t - data.times_s[0]);
     let stated = predicted_noise(spec, 1.0 / interval, problem.scenario.simulation.dt_s);
-    let d = problem.sensitivities(&assumed, &data.times_s)?;
+    let mut searched = assumed;
+    searched[INTERVAL] = start.interval_s;
+    let local = problem.local(&searched, &data.times_s)?;
+    let d = problem.sensitivities_near(&searched, &local, &data.times_s);
     let acts = problem.acts();
     let (kept, _, _) = determined(&information(&d, &stated), &acts);
     let zeros = vec![0.0; kept.len()];
-    let mut searched = assumed;
-    searched[INTERVAL] = start.interval_s;
-    let (first, evaluations_a) = minimise(problem, data, stated, searched, kept, zeros)?;
+    let (first, evaluations_a, near) =
+        minimise(problem, data, stated, searched, kept, zeros, local)?;
     // The move as the first fit times it: the pre-fit alignment is off where the
-    // card's clock is (18 ms over a 12 s test at 0.3 %).
+    // card's clock is (18 ms over a 12 s test at 0.3 %). The twin near the fit's
+    // last physics point read at those times (its runs are made).
     let data = &record.during(first[TIME_OFFSET], duration);
-    let noise = measured_noise(&problem.residual(&first, data)?);
-    let d = problem.sensitivities(&first, &data.times_s)?;
+    let local = problem.local(&near.theta, &data.times_s)?;
+    let noise = measured_noise(&problem.residual_near(&first, &local, data));
+    let d = problem.sensitivities_near(&first, &local, &data.times_s);
     let (kept, unidentified, fixed) = determined(&information(&d, &noise), &acts);
     // Start the final fit at the first fit's place within the determined directions.
     let u_first: [f64; COUNT] =
@@ -250,7 +137,8 @@ pub fn identify(
         .iter()
         .map(|b| b.iter().zip(&u_first).map(|(x, y)| x * y).sum())
         .collect();
-    let (theta, evaluations_b) = minimise(problem, data, noise, assumed, kept.clone(), z0)?;
+    let (theta, evaluations_b, local) =
+        minimise(problem, data, noise, assumed, kept.clone(), z0, local)?;
 
     // The covariance of the final fit, in tolerance units: V (J_zᵀ J_z)⁻¹ Vᵀ · χ²/dof.
     let residual = problem.residual(&theta, data)?;
@@ -261,7 +149,7 @@ pub fn identify(
     let dof = (m - kept.len()).max(1) as f64;
     let chi2_per_dof = chi2 / dof;
     let (rest_noise, chi2_per_dof_at_rest) = at_rest(record, &theta, &residual, dof);
-    let d = problem.sensitivities(&theta, &data.times_s)?;
+    let d = problem.sensitivities_near(&theta, &local, &data.times_s);
     let info = information(&d, &noise);
     let v = DMatrix::from_fn(COUNT, kept.len(), |i, k| kept[k][i]);
     let reduced = v.transpose() * &info * &v;

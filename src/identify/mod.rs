@@ -8,9 +8,11 @@
 //! The files, one concept each: `parameters.rs` (what is identified, its units and
 //! tolerance), `noise.rs` (the record's coloured noise, its whitening and the Fisher
 //! information), `problem.rs` (the twin as a function of the parameters, its residual
-//! and derivatives), `fit.rs` (Levenberg–Marquardt within the determined directions, the
-//! correlations and the Cramér–Rao bound), `estimate.rs` (the answer and its overlay), `search.rs` (the card's clock and the
-//! record's start searched over before the fit).
+//! and derivatives, exact or near one point of its physics), `descent.rs`
+//! (Levenberg–Marquardt on the twin near one point of its physics at a time, the physics
+//! run again at each point's minimum), `fit.rs` (the identification within the
+//! determined directions, the correlations and the Cramér–Rao bound), `estimate.rs` (the answer and its overlay), `search.rs` (the card's clock and the
+//! record's start aligned and searched over before the fit).
 //!
 //! **The identification.** What a hardware record determines about the rig (issue #13, step 3): the card's
 //! actual contour interval, the servos' gain, the record's time of the command's start,
@@ -24,8 +26,9 @@
 //! fitted mounting, biases and scale factors reads the plate at every physics step,
 //! and the reading at the record's sample `k` is that at command time t_k − τ: between
 //! steps the pole's own curve through the step (`imu::reading_within`), the rest before
-//! the card's start, held after the last step. Only the interval and the gain re-run the
-//! physics (cached by their value); the sensor's parameters re-read the stored motion.
+//! the card's start, held after the last step. Only the interval, the gain and the
+//! friction re-run the physics (cached by their value); the sensor's parameters re-read
+//! the stored motion.
 //! Cross-axis coupling and the filter stay as the preset assumes.
 //!
 //! **The noise.** The record's noise is coloured: the sensor's 50 Hz pole correlates
@@ -53,6 +56,7 @@
 pub mod compare;
 pub mod design;
 
+mod descent;
 mod estimate;
 mod fit;
 mod noise;

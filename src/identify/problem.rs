@@ -320,42 +320,153 @@ impl<'a> Problem<'a> {
         theta: &[f64; COUNT],
         times_s: &[f64],
     ) -> Result<Vec<[Vec<f64>; 6]>, StudyError> {
-        // The step of the central difference, in tolerances.
-        let moves = |i: usize| PARAMETERS[i].moves_plate && self.acts[i];
-        let h = |i: usize| {
-            if moves(i) { PHYSICS_DIFFERENCE } else { 1.0 }
+        let local = self.local(theta, times_s)?;
+        Ok(self.sensitivities_near(theta, &local, times_s))
+    }
+
+    /// Whether the physics is re-run when parameter `i` moves.
+    fn moves(&self, i: usize) -> bool {
+        PARAMETERS[i].moves_plate && self.acts[i]
+    }
+
+    /// `theta` moved along parameter `i` by `sign` steps of its central difference,
+    /// and that step (tolerances).
+    fn shifted(&self, theta: &[f64; COUNT], i: usize, sign: f64) -> ([f64; COUNT], f64) {
+        let h = if self.moves(i) {
+            PHYSICS_DIFFERENCE
+        } else {
+            1.0
         };
-        let shifted = |i: usize, sign: f64| {
-            let mut t = *theta;
-            t[i] += sign * h(i) * PARAMETERS[i].tolerance_si;
-            t
-        };
-        // The physics runs first, in parallel (each cached).
+        let mut t = *theta;
+        t[i] += sign * h * PARAMETERS[i].tolerance_si;
+        (t, h)
+    }
+
+    /// The twin near the physics of `theta`, at `times_s`: its motion there and the
+    /// reading's derivative along each parameter that moves the plate (central
+    /// differences, the runs in parallel and cached).
+    pub(super) fn local(&self, theta: &[f64; COUNT], times_s: &[f64]) -> Result<Local, StudyError> {
+        let physics: Vec<usize> = (0..COUNT).filter(|&i| self.moves(i)).collect();
         let runs: Vec<[f64; COUNT]> = std::iter::once(*theta)
-            .chain(
-                (0..COUNT)
-                    .filter(|&i| moves(i))
-                    .flat_map(|i| [shifted(i, 1.0), shifted(i, -1.0)]),
-            )
+            .chain(physics.iter().flat_map(|&i| {
+                [
+                    self.shifted(theta, i, 1.0).0,
+                    self.shifted(theta, i, -1.0).0,
+                ]
+            }))
             .collect();
-        runs.par_iter()
-            .map(|t| self.motion(t).map(|_| ()))
-            .collect::<Result<Vec<()>, _>>()?;
+        let motions = runs
+            .par_iter()
+            .map(|t| self.motion(t))
+            .collect::<Result<Vec<Motion>, _>>()?;
+        let columns = physics
+            .par_iter()
+            .map(|&i| {
+                let ((up, h), (down, _)) =
+                    (self.shifted(theta, i, 1.0), self.shifted(theta, i, -1.0));
+                let (a, b) = (self.predict(&up, times_s)?, self.predict(&down, times_s)?);
+                Ok((
+                    i,
+                    std::array::from_fn(|c| {
+                        a[c].iter()
+                            .zip(&b[c])
+                            .map(|(x, y)| 0.5 * (x - y) / h)
+                            .collect()
+                    }),
+                ))
+            })
+            .collect::<Result<Vec<_>, StudyError>>()?;
+        Ok(Local {
+            theta: *theta,
+            motion: motions[0].clone(),
+            columns,
+        })
+    }
+
+    /// The twin's reading at `times_s` with `theta` as `local` has it: the sensor of
+    /// `theta` reading `local`'s motion, and the physics parameters' moves from
+    /// `local`'s along their derivatives there (exact at `local`'s physics, first
+    /// order near it; no physics run).
+    pub(super) fn predict_near(
+        &self,
+        theta: &[f64; COUNT],
+        local: &Local,
+        times_s: &[f64],
+    ) -> [Vec<f64>; 6] {
+        let mut out = self.read(theta, &local.motion, times_s);
+        for (i, column) in &local.columns {
+            let moved = (theta[*i] - local.theta[*i]) / PARAMETERS[*i].tolerance_si;
+            if moved != 0.0 {
+                for c in 0..6 {
+                    for (o, d) in out[c].iter_mut().zip(&column[c]) {
+                        *o += moved * d;
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The record less the twin as `local` has it ([`Problem::predict_near`]).
+    pub(super) fn residual_near(
+        &self,
+        theta: &[f64; COUNT],
+        local: &Local,
+        data: &Data,
+    ) -> [Vec<f64>; 6] {
+        let m = self.predict_near(theta, local, &data.times_s);
+        std::array::from_fn(|c| {
+            data.values[c]
+                .iter()
+                .zip(&m[c])
+                .map(|(y, p)| y - p)
+                .collect()
+        })
+    }
+
+    /// The derivatives of [`Problem::predict_near`] at `theta` along each parameter
+    /// (tolerance units): `local`'s along the physics parameters, central differences
+    /// of the sensor reading `local`'s motion along the others, zero along a
+    /// parameter that does not act. At `local`'s own parameters these are
+    /// [`Problem::sensitivities`].
+    pub(super) fn sensitivities_near(
+        &self,
+        theta: &[f64; COUNT],
+        local: &Local,
+        times_s: &[f64],
+    ) -> Vec<[Vec<f64>; 6]> {
         (0..COUNT)
             .into_par_iter()
             .map(|i| {
-                if !self.acts[i] {
-                    return Ok(std::array::from_fn(|_| vec![0.0; times_s.len()]));
+                if let Some((_, column)) = local.columns.iter().find(|(j, _)| *j == i) {
+                    return column.clone();
                 }
-                let (up, down) = (shifted(i, 1.0), shifted(i, -1.0));
-                let (a, b) = (self.predict(&up, times_s)?, self.predict(&down, times_s)?);
-                Ok(std::array::from_fn(|c| {
+                if !self.acts[i] {
+                    return std::array::from_fn(|_| vec![0.0; times_s.len()]);
+                }
+                let ((up, h), (down, _)) =
+                    (self.shifted(theta, i, 1.0), self.shifted(theta, i, -1.0));
+                let (a, b) = (
+                    self.read(&up, &local.motion, times_s),
+                    self.read(&down, &local.motion, times_s),
+                );
+                std::array::from_fn(|c| {
                     a[c].iter()
                         .zip(&b[c])
-                        .map(|(x, y)| 0.5 * (x - y) / h(i))
+                        .map(|(x, y)| 0.5 * (x - y) / h)
                         .collect()
-                }))
+                })
             })
             .collect()
     }
+}
+
+/// The twin near one point of its physics ([`Problem::local`]): the motion there and,
+/// per parameter that moves the plate, the reading's derivative (tolerance units, per
+/// channel, per sample of the times it was made for).
+pub(super) struct Local {
+    /// The parameters it was made at.
+    pub(super) theta: [f64; COUNT],
+    motion: Motion,
+    columns: Vec<(usize, [Vec<f64>; 6])>,
 }

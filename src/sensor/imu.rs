@@ -332,17 +332,29 @@ pub fn sample_across(
 ) -> ImuSample {
     let mut volts = [0.0; 6];
     let mut recorded = [Vector3::zeros(); 2];
+    // A sensor without noise or bias walk draws nothing (a fit reads it hundreds of
+    // times): its walk only decays and its noise is none, as the draws times zero.
+    let quiet = [&spec.accel, &spec.gyro]
+        .iter()
+        .all(|t| t.noise_density == 0.0 && t.bias_instability == 0.0);
     for (k, (triad, input)) in [(&spec.accel, specific_force), (&spec.gyro, rate)]
         .into_iter()
         .enumerate()
     {
         let decay = (-dt_s / triad.bias_correlation_time_s).exp();
-        let kick = triad.bias_instability * (1.0 - decay * decay).sqrt();
-        let rng = &mut state.rng;
-        let walk = state.walk[k].map(|b| decay * b + kick * normal(rng));
+        let (walk, noise) = if quiet {
+            (state.walk[k] * decay, Vector3::zeros())
+        } else {
+            let kick = triad.bias_instability * (1.0 - decay * decay).sqrt();
+            let rng = &mut state.rng;
+            let walk = state.walk[k].map(|b| decay * b + kick * normal(rng));
+            let sigma = triad.noise_density * (0.5 / dt_s).sqrt();
+            (
+                walk,
+                Vector3::from_fn(|_, _| sigma * normal(&mut state.rng)),
+            )
+        };
         state.walk[k] = walk;
-        let sigma = triad.noise_density * (0.5 / dt_s).sqrt();
-        let noise = Vector3::from_fn(|_, _| sigma * normal(&mut state.rng));
         let signal = triad.signal(input, &walk);
         let tau = triad.time_constant_s();
         let e = (-dt_s / tau).exp();
