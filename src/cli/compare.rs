@@ -12,7 +12,7 @@ use twin::model::RigModel;
 use twin::output::run_dir::RunDir;
 use twin::record::{self, AXES, CaptureToml};
 use twin::scenario::Scenario;
-use twin::study;
+use twin::study::{self, StudyError};
 
 pub fn compare_cmd(
     model: &RigModel,
@@ -40,17 +40,10 @@ pub fn compare_cmd(
     let c = compare::compare(model, &scenario, &channels, 10.0).with_context(context)?;
 
     // 3. Identify.
-    let data = compare::record_data(&channels, &scenario).with_context(context)?;
-    let stretch = (scenario.controller.actual_interval_s
-        / scenario.controller.planning_interval_s())
-    .max(1.0);
-    let problem = Problem::new(
-        model,
-        &scenario,
-        scenario.profile.duration_s * stretch * 1.02 + 0.1,
-    )
-    .with_context(context)?;
-    let ident = identify::identify(&problem, &data, &c.search.best()).with_context(context)?;
+    let target = run.target().join(IDENTIFY_FILE);
+    let (problem, ident, designed) =
+        identified(model, &scenario, scenario_path, &channels, &c, &target)
+            .with_context(context)?;
     // The fitted twin at the comparison's samples, for the files and figures.
     let overlap: Vec<f64> = c.rows.iter().map(|r| r.0 + c.offset_s).collect();
     let fitted = problem
@@ -83,9 +76,7 @@ pub fn compare_cmd(
     let advice = if ident.unidentified.is_empty() && ident.degenerate.is_empty() {
         None
     } else {
-        let target = run.target().join(IDENTIFY_FILE);
-        let d = design::design(model, scenario_path, &target)
-            .context("designing the identification test")?;
+        let d = designed.context("designing the identification test")?;
         run.write(IDENTIFY_FILE, &d.text)?;
         Some(d)
     };
@@ -133,6 +124,34 @@ pub fn compare_cmd(
     }
     println!("wrote {}", written.display());
     Ok(())
+}
+
+/// The rig's unknowns from the record (`c` its comparison), and the identification
+/// test's design, which does not depend on the record: designed beside the
+/// identification (whose descent leaves a core idle at times), to be written at
+/// `target` only where the record leaves something open.
+fn identified<'a>(
+    model: &'a RigModel,
+    scenario: &Scenario,
+    scenario_path: &Path,
+    channels: &record::SensorChannels,
+    c: &compare::Comparison,
+    target: &Path,
+) -> Result<(Problem<'a>, Identification, Result<Design, StudyError>)> {
+    let data = compare::record_data(channels, scenario)?;
+    let stretch = (scenario.controller.actual_interval_s
+        / scenario.controller.planning_interval_s())
+    .max(1.0);
+    let problem = Problem::new(
+        model,
+        scenario,
+        scenario.profile.duration_s * stretch * 1.02 + 0.1,
+    )?;
+    let (ident, designed) = rayon::join(
+        || identify::identify(&problem, &data, &c.search.best()),
+        || design::design(model, scenario_path, target),
+    );
+    Ok((problem, ident?, designed))
 }
 
 /// `twin design-test SCENARIO --out DIR`: the identification test of the scenario's
