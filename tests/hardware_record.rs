@@ -388,3 +388,93 @@ fn a_transient_the_twin_lacks_is_named_not_fitted() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// How near the alignment's offset (FFT cross-correlation over every offset, then the
+/// parabola) must lie to the least misfit found offset by offset (s): the same minimum,
+/// to round-off.
+const SAME_OFFSET_S: f64 = 1e-9;
+
+#[test]
+fn the_alignment_is_the_least_misfit_of_every_offset() {
+    // `compare::offset_of` computes the misfit at every offset at once; here it is
+    // computed offset by offset, as its definition says: per channel the residual
+    // record − twin (the twin linear between its samples, held at its ends), its mean
+    // removed, its sum of squares weighed by the twin's spread plus the preset's
+    // stated noise; least on the record's grid, then the parabola through the best and
+    // its neighbours.
+    let model = common::sp100d();
+    let scenario = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
+    let channels = record::load(
+        Path::new(&fixture("mixed6_500hz.csv")),
+        &CaptureToml::default(),
+    )
+    .unwrap();
+    let mut quiet = scenario.clone();
+    let spec = quiet.sensor.as_ref().unwrap().without_noise();
+    quiet.sensor = Some(spec);
+    let options = twin::study::Options {
+        budget: false,
+        frames_per_s: 0.0,
+        convergence: false,
+    };
+    let rows = twin::study::run(&model, &quiet, 10.0, options)
+        .unwrap()
+        .rows;
+    let found = compare::offset_of(&channels, &scenario, &rows).unwrap();
+
+    let values = compare::physical(&channels, &scenario).unwrap();
+    let (n, dt, start) = (values[0].len(), channels.interval_s, channels.start_s);
+    let times: Vec<f64> = (0..n).map(|k| start + k as f64 * dt).collect();
+    let (t0, h) = (rows[0].time_s, rows[1].time_s - rows[0].time_s);
+    let twin = |c: usize, t: f64| {
+        let x = ((t - t0) / h).clamp(0.0, (rows.len() - 1) as f64);
+        let k = (x.floor() as usize).min(rows.len() - 2);
+        let u = x - k as f64;
+        rows[k].recorded[c] + u * (rows[k + 1].recorded[c] - rows[k].recorded[c])
+    };
+    let stated = twin::identify::predicted_noise(
+        scenario.sensor.as_ref().unwrap(),
+        1.0 / dt,
+        scenario.simulation.dt_s,
+    );
+    let weight: Vec<f64> = (0..6)
+        .map(|c| {
+            let v: Vec<f64> = rows.iter().map(|r| r.recorded[c]).collect();
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            let spread = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
+            1.0 / (spread + stated[c].sigma.powi(2))
+        })
+        .collect();
+    let misfit = |tau: f64| -> f64 {
+        (0..6)
+            .map(|c| {
+                let r: Vec<f64> = (0..n)
+                    .map(|k| values[c][k] - twin(c, times[k] - tau))
+                    .collect();
+                let mean = r.iter().sum::<f64>() / n as f64;
+                r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() * weight[c]
+            })
+            .sum()
+    };
+    let duration = scenario.profile.duration_s;
+    let half = 0.5 * duration.min(times[n - 1] - start);
+    let (first, last) = (
+        ((half - duration) / dt).floor() as i64,
+        ((times[n - 1] - half - start) / dt).ceil() as i64,
+    );
+    let tau = |k: i64| start + k as f64 * dt;
+    let best = (first..=last)
+        .min_by(|&a, &b| misfit(tau(a)).total_cmp(&misfit(tau(b))))
+        .unwrap();
+    let (c0, c1, c2) = (
+        misfit(tau(best - 1)),
+        misfit(tau(best)),
+        misfit(tau(best + 1)),
+    );
+    let shift = (0.5 * (c0 - c2) / (c0 - 2.0 * c1 + c2)).clamp(-0.5, 0.5);
+    let expected = tau(best) + shift * dt;
+    assert!(
+        (found - expected).abs() <= SAME_OFFSET_S,
+        "the alignment {found} s, the least misfit offset by offset {expected} s"
+    );
+}
