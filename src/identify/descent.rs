@@ -3,8 +3,6 @@
 //! physics at a time ([`Local`]), the physics run again at each point's minimum until
 //! a point settles the fit.
 
-use std::sync::Mutex;
-
 use nalgebra034 as na34;
 
 use super::noise::*;
@@ -14,9 +12,8 @@ use crate::study::StudyError;
 
 /// The least-squares problem handed to the crate: the parameters move from `origin`
 /// along `basis` (columns, tolerance units), the residual is the whitened record
-/// less the twin, as it is near one point of its physics (`local`,
-/// [`Problem::predict_near`]: no physics run within the crate's iterations) or, with
-/// none, as the physics itself has it (a run per new value of its parameters).
+/// less the twin as it is near one point of its physics (`local`,
+/// [`Problem::predict_near`]: no physics run within the crate's iterations).
 pub(super) struct Fit<'p, 'a> {
     pub(super) problem: &'p Problem<'a>,
     pub(super) data: &'p Data,
@@ -24,8 +21,7 @@ pub(super) struct Fit<'p, 'a> {
     pub(super) origin: [f64; COUNT],
     pub(super) basis: Vec<[f64; COUNT]>,
     pub(super) z: na34::DVector<f64>,
-    pub(super) local: Option<Local>,
-    pub(super) failure: Mutex<Option<StudyError>>,
+    pub(super) local: Local,
 }
 
 impl Fit<'_, '_> {
@@ -33,35 +29,18 @@ impl Fit<'_, '_> {
         theta_along(&self.origin, &self.basis, z)
     }
 
-    fn fail<T>(&self, r: Result<T, StudyError>) -> Option<T> {
-        r.map_err(|e| *self.failure.lock().expect("failure") = Some(e))
-            .ok()
-    }
-
     /// The record less the twin at `z`, per channel (not whitened).
-    fn residual(&self, z: &na34::DVector<f64>) -> Option<[Vec<f64>; 6]> {
-        let theta = self.theta(z);
-        match &self.local {
-            Some(local) => Some(self.problem.residual_near(&theta, local, self.data)),
-            None => self.fail(self.problem.residual(&theta, self.data)),
-        }
+    fn residual(&self, z: &na34::DVector<f64>) -> [Vec<f64>; 6] {
+        self.problem
+            .residual_near(&self.theta(z), &self.local, self.data)
     }
 
     /// Half the whitened residual's sum of squares at `z`, as the crate counts it.
-    fn cost(&self, z: &na34::DVector<f64>) -> Result<f64, StudyError> {
-        let r = self.residual(z).ok_or_else(|| self.taken_failure())?;
-        Ok(0.5
-            * (0..6)
-                .map(|c| whiten(&r[c], self.noise[c]).map(|e| e * e).sum::<f64>())
-                .sum::<f64>())
-    }
-
-    fn taken_failure(&self) -> StudyError {
-        self.failure
-            .lock()
-            .expect("failure")
-            .take()
-            .unwrap_or_else(|| StudyError::Failed("the identification's residual failed".into()))
+    fn cost(&self, z: &na34::DVector<f64>) -> f64 {
+        let r = self.residual(z);
+        0.5 * (0..6)
+            .map(|c| whiten(&r[c], self.noise[c]).map(|e| e * e).sum::<f64>())
+            .sum::<f64>()
     }
 }
 
@@ -79,7 +58,7 @@ impl levenberg_marquardt::LeastSquaresProblem<f64, na34::Dyn, na34::Dyn> for Fit
     }
 
     fn residuals(&self) -> Option<na34::DVector<f64>> {
-        let r = self.residual(&self.z)?;
+        let r = self.residual(&self.z);
         let white: Vec<f64> = (0..6)
             .flat_map(|c| whiten(&r[c], self.noise[c]).collect::<Vec<_>>())
             .collect();
@@ -87,11 +66,9 @@ impl levenberg_marquardt::LeastSquaresProblem<f64, na34::Dyn, na34::Dyn> for Fit
     }
 
     fn jacobian(&self) -> Option<na34::DMatrix<f64>> {
-        let (theta, times) = (self.theta(&self.z), &self.data.times_s);
-        let d = match &self.local {
-            Some(local) => self.problem.sensitivities_near(&theta, local, times),
-            None => self.fail(self.problem.sensitivities(&theta, times))?,
-        };
+        let d =
+            self.problem
+                .sensitivities_near(&self.theta(&self.z), &self.local, &self.data.times_s);
         let m: usize = self.data.values.iter().map(Vec::len).sum();
         let mut j = na34::DMatrix::zeros(m, self.basis.len());
         let white: Vec<Vec<f64>> = d
@@ -163,11 +140,10 @@ pub(super) fn minimise(
         origin,
         basis,
         z: na34::DVector::from_vec(z0),
-        local: Some(local),
-        failure: Mutex::new(None),
+        local,
     };
     let mut evaluations = 0;
-    let mut cost = fit.cost(&fit.z)?;
+    let mut cost = fit.cost(&fit.z);
     // The point of least cost visited, and that cost.
     let mut best = (fit.z.clone(), cost);
     for _ in 0..PHYSICS_POINTS {
@@ -176,12 +152,11 @@ pub(super) fn minimise(
         evaluations += report.number_of_evaluations;
         let theta = fit.theta(&fit.z);
         if cost - report.objective_function <= SETTLED_COST {
-            let local = fit.local.take().expect("a point of the physics");
-            return Ok((theta, evaluations, local));
+            return Ok((theta, evaluations, fit.local));
         }
-        fit.local = Some(problem.local(&theta, &data.times_s)?);
+        fit.local = problem.local(&theta, &data.times_s)?;
         let before = cost;
-        cost = fit.cost(&fit.z)?;
+        cost = fit.cost(&fit.z);
         if cost < best.1 {
             best = (fit.z.clone(), cost);
         }
@@ -195,7 +170,7 @@ pub(super) fn minimise(
     Ok((theta, evaluations, local))
 }
 
-/// The crate's Levenberg–Marquardt on `fit`, its failure or misuse an error.
+/// The crate's Levenberg–Marquardt on `fit`, its misuse an error.
 fn descend<'p, 'a>(
     fit: Fit<'p, 'a>,
 ) -> Result<(Fit<'p, 'a>, levenberg_marquardt::MinimizationReport<f64>), StudyError> {
@@ -203,9 +178,6 @@ fn descend<'p, 'a>(
         .with_xtol(1e-6)
         .with_ftol(1e-8)
         .minimize(fit);
-    if let Some(e) = fit.failure.lock().expect("failure").take() {
-        return Err(e);
-    }
     if report.termination.was_usage_issue() {
         return Err(StudyError::Failed(format!(
             "the identification's least squares stopped: {:?}",
