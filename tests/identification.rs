@@ -54,16 +54,16 @@ const NOISE_FLOOR: f64 = 1.1;
 /// spread over N samples, (1 − ρ²)/√N ≈ 0.024 at N = 945.
 const RHO_SPREAD: f64 = 0.07;
 
-/// The σ a record can be held to on a bias: the fit's, and the bias walk's stationary
-/// spread, whose start the rig's record carries as part of its bias (the preset's
-/// `bias_instability`: 0.2 mg, 0.01 °/s).
+/// The σ a record can be held to: the fit's with the model's error (`sigma_total`), and
+/// on a bias the bias walk's stationary spread, whose start the rig's record carries as
+/// part of its bias (the preset's `bias_instability`: 0.2 mg, 0.01 °/s).
 fn sigma_with_walk(ident: &Identification, i: usize) -> f64 {
     let walk = match i {
         identify::ACCEL_BIAS..identify::GYRO_BIAS => 0.2,
         identify::GYRO_BIAS..identify::ACCEL_SCALE => 0.01,
         _ => 0.0,
     };
-    ident.estimates[i].sigma.hypot(walk)
+    ident.estimates[i].sigma_total.hypot(walk)
 }
 
 fn position_share(direction: &identify::Unidentified) -> (f64, [f64; 3]) {
@@ -492,8 +492,15 @@ fn a_bad_overlay_is_refused_naming_it() {
 /// `make_foreign.py`): the identification and the truth of its rig.
 fn foreign_fit(record: &str, truth: &str) -> (Identification, serde_json::Value) {
     let model = common::sp100d();
-    let (ident, truth, _) =
-        foreign_fit_from(&model, record, truth, "scenarios/mixed6.toml", &[], None);
+    let (ident, truth, _) = foreign_fit_from(
+        &model,
+        record,
+        truth,
+        "scenarios/mixed6.toml",
+        &[],
+        None,
+        None,
+    );
     (ident, truth)
 }
 
@@ -507,22 +514,29 @@ fn foreign_fit_from(
     base: &str,
     overlays: &[&str],
     start: Option<&dyn Fn(&compare::Comparison) -> identify::search::Minimum>,
+    map: Option<&str>,
 ) -> (Identification, serde_json::Value, compare::Comparison) {
     let dir = Path::new(&common::repo_path("tests/reference/mujoco")).to_path_buf();
     let overlays: Vec<std::path::PathBuf> = overlays.iter().map(|o| dir.join(o)).collect();
     let s = Scenario::load_with(common::repo_path(base), &overlays).unwrap();
-    let channels = record::load(&dir.join(record), &CaptureToml::default()).unwrap();
+    let capture = map.map_or_else(CaptureToml::default, |m| {
+        CaptureToml::load(&dir.join(m)).unwrap()
+    });
+    let channels = record::load(&dir.join(record), &capture).unwrap();
     let t: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join(truth)).unwrap()).unwrap();
     let c = compare::compare(model, &s, &channels, 10.0).unwrap();
     let data = compare::record_data(&channels, &s).unwrap();
-    let problem = Problem::new(model, &s, s.profile.duration_s * 1.02 + 0.1).unwrap();
+    let problem = Problem::new(model, &s, s.profile.duration_s * 1.02 + 0.1)
+        .unwrap()
+        .reading_encoders(data.encoders.iter().map(|e| e.joint).collect());
     let from = start.map_or_else(|| c.search.best(), |f| f(&c));
     (identify::identify(&problem, &data, &from).unwrap(), t, c)
 }
 
 /// Each identifiable parameter of `ident` against the rig's `truth`: the report, and
-/// those beyond [`WITHIN_SIGMAS`] that `model_error` does not name.
+/// those beyond [`WITHIN_SIGMAS`] of the σ with the model's error
+/// ([`sigma_with_walk`]) that `model_error` does not name.
 fn right_or_named(
     ident: &Identification,
     truth: &serde_json::Value,
@@ -611,8 +625,15 @@ fn on_the_independent_rigs_other_cards_and_servos_the_search_finds_the_clock() {
         ),
     ] {
         let overlays: Vec<&str> = [overlay].into_iter().filter(|o| !o.is_empty()).collect();
-        let (ident, truth, c) =
-            foreign_fit_from(&common::sp100d(), record, truth, base, &overlays, None);
+        let (ident, truth, c) = foreign_fit_from(
+            &common::sp100d(),
+            record,
+            truth,
+            base,
+            &overlays,
+            None,
+            None,
+        );
         let (report, failures) = right_or_named(&ident, &truth);
         eprintln!("{record}: {}\n{report}", c.search.sentence());
         assert!(failures.is_empty(), "{record}: {failures:?}\n{report}");
@@ -638,6 +659,7 @@ fn on_the_independent_rigs_other_cards_and_servos_the_search_finds_the_clock() {
         mixed,
         &["linear_card.toml"],
         Some(&assumed),
+        None,
     );
     let interval = &stuck.estimates[identify::INTERVAL];
     let z = (interval.fitted - truth_ms) / interval.sigma;
@@ -747,6 +769,7 @@ fn friction_fit(model: &RigModel, label: &str, friction_scale: f64) -> Identific
         "scenarios/mixed6.toml",
         &[],
         None,
+        None,
     );
     truth["parameters"]["joint_friction_scale"] = friction_scale.into();
     let (report, failures) = right_or_named(&ident, &truth);
@@ -773,13 +796,15 @@ fn friction_fit(model: &RigModel, label: &str, friction_scale: f64) -> Identific
 /// A record of the independent rig with joint friction (`make_foreign.py --case
 /// friction`: MuJoCo's frictionloss and damping on the actuated joints of
 /// `sp100d_friction.urdf`, about 3 % of the peak efforts; the mixed test's other
-/// secrets). Issue #25 item 5, measured 2026-12-25:
+/// secrets). Issue #25 item 5, measured 2026-12-25 (z of the σ with the model's error,
+/// `sigma_total`):
 /// - told the rig's friction (its URDF as the model), the fit (at `FRICTION_DT_S`)
-///   finds the Coulomb friction (scale 0.983, σ 0.031, z −0.6) and the clock
-///   (interval z −2.6, start z +1.9), every identifiable parameter right or named;
+///   finds the Coulomb friction (scale 0.975, σ 0.031, z −0.7) and the clock
+///   (interval z −2.3, start z +1.0), every identifiable parameter right or named; the
+///   damping is not fitted from the sensor alone;
 /// - not told (`models/sp100d.urdf`), the friction scale does not act and is not
-///   fitted, and the fit is right or named (interval z +1.7, start +0.2, the servo gain
-///   −1.9 taking up the friction): friction this small does not move this test's
+///   fitted, and the fit is right or named (interval z +0.9, start +0.1, the servo gain
+///   −1.8 taking up the friction): friction this small does not move this test's
 ///   clock. The issue's stickier rig (13 ms stuck at the start) had moved it by 8σ.
 #[test]
 fn on_a_record_of_a_rig_with_friction_the_fit_finds_it_and_the_clock() {
@@ -790,13 +815,122 @@ fn on_a_record_of_a_rig_with_friction_the_fit_finds_it_and_the_clock() {
     assert!(!scale.applies && !scale.identifiable && scale.fitted == scale.assumed);
 }
 
+/// The card's encoder log beside the sensor's (`make_foreign.py --case friction
+/// --encoders`, `foreign_friction_encoders.csv`: the same record as
+/// `foreign_friction.csv`, with MuJoCo's actuated joints in whole counts of 0.5 µm and
+/// 0.001°, `foreign_encoders_map.toml`), fitted told the rig's URDF with its Coulomb
+/// friction times `friction_told` and its damping times `damping_told`: the fit must
+/// find the rig's friction and damping (the scales 1/told) and its clock, start and
+/// servo gain within [`WITHIN_SIGMAS`] of the σ with the model's error
+/// (`sigma_total`), every other identifiable parameter right or named. The identification.
+fn encoder_fit(label: &str, friction_told: f64, damping_told: f64) -> Identification {
+    let urdf = std::fs::read_to_string(common::repo_path(FRICTION_URDF)).unwrap();
+    let scaled = |text: String, key: &str, values: [f64; 2], by: f64| {
+        values.iter().fold(text, |t, v| {
+            t.replace(
+                &format!(r#"{key}="{v}""#),
+                &format!(r#"{key}="{}""#, v * by),
+            )
+        })
+    };
+    let told = scaled(urdf, "friction", [1.5, 0.15], friction_told);
+    let told = scaled(told, "damping", [10.0, 3.0], damping_told);
+    let model = RigModel::from_urdf_str(&told, label).unwrap();
+    let (ident, mut truth, _) = foreign_fit_from(
+        &model,
+        "foreign_friction_encoders.csv",
+        "foreign_friction_truth.json",
+        "scenarios/mixed6.toml",
+        &[],
+        None,
+        Some("foreign_encoders_map.toml"),
+    );
+    assert_eq!(
+        ident.encoders.len(),
+        6,
+        "{label}: the six encoder logs fitted"
+    );
+    truth["parameters"]["joint_friction_scale"] = (1.0 / friction_told).into();
+    truth["parameters"]["joint_damping_scale"] = (1.0 / damping_told).into();
+    let (report, failures) = right_or_named(&ident, &truth);
+    eprintln!("{label}:\n{report}");
+    assert!(failures.is_empty(), "{label}: {failures:?}\n{report}");
+    let rig = [
+        identify::INTERVAL,
+        identify::TIME_OFFSET,
+        identify::SERVO_GAIN,
+        identify::JOINT_FRICTION,
+        identify::JOINT_DAMPING,
+    ];
+    for e in rig.map(|i| &ident.estimates[i]) {
+        let error = e.fitted - truth["parameters"][e.key].as_f64().unwrap();
+        let z = error / e.sigma_total;
+        eprintln!(
+            "{label}: {} {:.6} σ {:.2e} model {:.2e}: z {:+.2} of σ, {z:+.2} with the model's error",
+            e.key,
+            e.fitted,
+            e.sigma,
+            e.sigma_model,
+            error / e.sigma
+        );
+        assert!(
+            e.identifiable && z.abs() <= WITHIN_SIGMAS,
+            "{label}: {} fitted {} σ {} model {} z {z:+.2}\n{report}",
+            e.key,
+            e.fitted,
+            e.sigma,
+            e.sigma_model
+        );
+    }
+    ident
+}
+
+/// How many times smaller the friction's σ is with the encoder log than from the
+/// sensor alone, at least (measured 2026-12-25: 0.031 against 8.2e-5, 370×).
+const ENCODERS_NARROW_THE_FRICTION: f64 = 10.0;
+
+/// Issue #25 item 5, the encoder log: on the record of the rig with friction, with the
+/// card's encoders the fit determines the Coulomb friction and the viscous damping
+/// and finds them, told the rig's URDF and told it wrong (half its Coulomb friction,
+/// twice its damping), with the clock; the friction many times surer than from the
+/// sensor alone, and the damping, which the sensor alone leaves to the servo gain
+/// (not fitted there), fitted.
+#[test]
+fn with_the_encoder_log_the_fit_finds_the_friction_the_damping_and_the_clock() {
+    let told = encoder_fit("the rig's URDF, with encoders", 1.0, 1.0);
+    encoder_fit(
+        "half the friction, twice the damping, with encoders",
+        0.5,
+        2.0,
+    );
+    let model = RigModel::load(common::repo_path(FRICTION_URDF)).unwrap();
+    let (alone, _, _) = foreign_fit_from(
+        &model,
+        "foreign_friction.csv",
+        "foreign_friction_truth.json",
+        "scenarios/mixed6.toml",
+        &[],
+        None,
+        None,
+    );
+    let damping = &alone.estimates[identify::JOINT_DAMPING];
+    assert!(!damping.applies && damping.fitted == damping.assumed);
+    let (with, without) = (
+        told.estimates[identify::JOINT_FRICTION].sigma,
+        alone.estimates[identify::JOINT_FRICTION].sigma,
+    );
+    assert!(
+        with * ENCODERS_NARROW_THE_FRICTION <= without,
+        "the friction's σ {with:.2e} with the encoders, {without:.2e} without"
+    );
+}
+
 /// The fit on the record of the rig with friction told half its Coulomb friction on
 /// every actuated joint. Issue #25 item 5: the fit recovers the friction (the scale 2
-/// of what it was told; measured 1.967, σ 0.051, z −0.7) and the clock within
-/// [`WITHIN_SIGMAS`] (interval z −2.7, start +2.3). Told the viscous damping wrong
-/// too (twice the rig's), the Coulomb friction still lands (1.96) but the clock does
-/// not (interval z −3.8, unnamed): the record alone does not determine the damping,
-/// and the fit does not take it as a parameter (README, "Joint friction").
+/// of what it was told; measured 1.956, σ 0.050, z −0.8) and the clock within
+/// [`WITHIN_SIGMAS`] (interval z −1.1, start −0.0). The sensor's record alone does not
+/// determine the damping, and the fit takes it as the URDF declares it; with the
+/// card's encoder log it does (`encoder_fit`, README, "Joint friction").
 #[test]
 fn told_half_the_friction_the_fit_finds_the_rigs_and_the_clock() {
     let urdf = std::fs::read_to_string(common::repo_path(FRICTION_URDF)).unwrap();

@@ -511,8 +511,9 @@ const FRICTION_CASE: CardCase = CardCase {
 /// The shortfall on the rig with friction at the default step, still to be closed
 /// (issue #25 item 5): a joint sticks or slips at the end of the twin's step, where
 /// MuJoCo's fall within it, so that the plate's acceleration jumps up to half a step
-/// early or late. Measured 7.4 / 7.0 / 31 mm/s² (az as the card stops at 1.91 s, where
-/// the friction moves the reading by 199 mm/s²), against [`CORNER_ACCEL_RMS_M_S2`].
+/// early or late. Measured 7.3 / 5.4 / 31 mm/s² (az as the card stops at 1.91 s, where
+/// the friction moves the reading by 199 mm/s²; 7.4 / 7.0 / 31 with the joints' damping
+/// backward Euler), against [`CORNER_ACCEL_RMS_M_S2`].
 const FRICTION_ACCEL_SHORTFALL_M_S2: f64 = 3.2e-2;
 
 /// `simulation.joint_friction_scale` (the fitted `joint_friction_scale`) is each
@@ -552,7 +553,7 @@ fn the_friction_scale_is_the_urdfs_friction_times_it() {
 const FRICTION_CONVERGED_ACCEL_M_S2: f64 = 6.5e-3;
 
 /// What the friction moves the reading by, against what the twin with friction leaves:
-/// at least this many times, per accelerometer axis (measured 8.6 / 6.7 / 5.1).
+/// at least this many times, per accelerometer axis (measured 8.6 / 8.5 / 5.1).
 const FRICTION_EFFECT_OVER_SHORTFALL: f64 = 4.0;
 
 #[test]

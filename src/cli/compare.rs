@@ -107,7 +107,7 @@ pub fn compare_cmd(
         "twin_version": env!("CARGO_PKG_VERSION"),
     }))?;
     println!("{}", c.search.sentence());
-    print_summary(&channels, &scenario, &c, &ident, &explanation);
+    print_summary(&channels, &scenario, &c, &problem, &ident, &explanation);
     if let Some(d) = &advice {
         println!(
             "this record leaves {} direction(s) undetermined and {} pair(s) degenerate: {} in {} is the test that determines them ({})",
@@ -146,7 +146,8 @@ fn identified<'a>(
         model,
         scenario,
         scenario.profile.duration_s * stretch * 1.02 + 0.1,
-    )?;
+    )?
+    .reading_encoders(data.encoders.iter().map(|e| e.joint).collect());
     let (ident, designed) = rayon::join(
         || identify::identify(&problem, &data, &c.search.best()),
         || design::design(model, scenario_path, target),
@@ -210,7 +211,7 @@ fn write_recording(
     path: &Path,
     scenario: &Scenario,
     c: &compare::Comparison,
-    fitted: &[Vec<f64>; 6],
+    fitted: &[Vec<f64>],
     explanation: &[compare::AxisExplanation],
 ) -> Result<()> {
     let times: Vec<f64> = c.rows.iter().map(|r| r.0).collect();
@@ -224,6 +225,7 @@ fn write_recording(
             .map(|(a, b)| a - b)
             .collect()
     });
+    let fitted: [Vec<f64>; 6] = std::array::from_fn(|k| fitted[k].clone());
     twin::output::recording::write_compare(
         path,
         scenario,
@@ -231,7 +233,7 @@ fn write_recording(
         &[
             ("record", [80, 160, 255], &record),
             ("twin as assumed", [150, 150, 150], &twin_before),
-            ("twin fitted", [255, 190, 0], fitted),
+            ("twin fitted", [255, 190, 0], &fitted),
         ],
         &residual,
         explanation
@@ -301,8 +303,26 @@ fn per_axis(v: &[AxisComparison]) -> serde_json::Map<String, serde_json::Value> 
         .collect()
 }
 
-/// `compare.json`'s `identification`.
+/// `values` keyed by `channels`' names.
+fn per_channel<T: serde::Serialize>(
+    channels: &[&str],
+    values: &[T],
+) -> serde_json::Map<String, serde_json::Value> {
+    channels
+        .iter()
+        .zip(values)
+        .map(|(c, v)| (c.to_string(), json!(v)))
+        .collect()
+}
+
+/// `compare.json`'s `identification`: per channel keyed by the sensor's axes and the
+/// encoders' joints.
 fn identification_json(ident: &Identification) -> serde_json::Value {
+    let channels: Vec<&str> = AXES
+        .iter()
+        .copied()
+        .chain(ident.encoders.iter().map(|e| record::JOINTS[e.joint]))
+        .collect();
     let params: serde_json::Map<_, _> = ident
         .estimates
         .iter()
@@ -317,12 +337,13 @@ fn identification_json(ident: &Identification) -> serde_json::Value {
         "parameters": params,
         "not_identifiable": ident.unidentified,
         "degenerate_pairs": ident.degenerate,
-        "noise": AXES.iter().zip(&ident.noise).map(|(a, n)| (a.to_string(), json!(n))).collect::<serde_json::Map<_, _>>(),
-        "rms_before": AXES.iter().zip(ident.rms_before).map(|(a, v)| (a.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
-        "rms_after": AXES.iter().zip(ident.rms_after).map(|(a, v)| (a.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "noise": per_channel(&channels, &ident.noise),
+        "rms_before": per_channel(&channels, &ident.rms_before),
+        "rms_after": per_channel(&channels, &ident.rms_after),
+        "encoder_counts": ident.encoders.iter().map(|e| (record::JOINTS[e.joint].to_string(), json!(e.resolution))).collect::<serde_json::Map<_, _>>(),
         "chi2_per_dof": ident.chi2_per_dof,
         "chi2_per_dof_at_rest": ident.chi2_per_dof_at_rest,
-        "rest_noise": ident.rest_noise.map(|noise| AXES.iter().zip(&noise).map(|(a, n)| (a.to_string(), json!(n))).collect::<serde_json::Map<_, _>>()),
+        "rest_noise": ident.rest_noise.as_ref().map(|noise| per_channel(&channels, noise)),
         "model_error": ident.estimates.iter().flat_map(|e| e.model_error()).collect::<Vec<_>>(),
         "evaluations": [ident.evaluations.0, ident.evaluations.1],
         "physics_runs": ident.physics.0,
@@ -348,6 +369,7 @@ fn print_summary(
     channels: &record::SensorChannels,
     scenario: &Scenario,
     c: &compare::Comparison,
+    problem: &Problem,
     ident: &Identification,
     explanation: &[compare::AxisExplanation],
 ) {
@@ -395,37 +417,45 @@ fn print_summary(
             j.rms_vs_setpoint * scale
         );
     }
+    print_identification(problem, ident);
+    for e in explanation {
+        println!("{}", e.sentence);
+    }
+}
+
+/// The identification's table, what it leaves open, its χ², the encoders' fit and the
+/// model's error.
+fn print_identification(problem: &Problem, ident: &Identification) {
     println!(
         "identified ({} physics runs, {:.1} s of {:.1} s):",
         ident.physics.0, ident.physics.1, ident.wall_s
     );
     println!(
-        "{:<28} {:>12} {:>12} {:>10} {:>10} {:>10}",
-        "parameter", "assumed", "fitted", "1σ", "1σ held", "tolerance"
+        "{:<28} {:>12} {:>12} {:>10} {:>10} {:>10} {:>10}",
+        "parameter", "assumed", "fitted", "1σ", "1σ held", "model", "tolerance"
     );
-    for e in &ident.estimates {
+    for (i, e) in ident.estimates.iter().enumerate() {
         // A parameter that does not act on the rig has no σ to show.
         let sigma = |s: f64| {
             if e.applies {
-                format!("{s:.4}")
+                significant(s)
             } else {
                 "—".into()
             }
         };
         println!(
-            "{:<28} {:>12.5} {:>12.5} {:>10} {:>10} {:>10.4}{}",
+            "{:<28} {:>12.5} {:>12.5} {:>10} {:>10} {:>10} {:>10.4}{}",
             e.key,
             e.assumed,
             e.fitted,
             sigma(e.sigma),
             sigma(e.sigma_held),
+            sigma(e.sigma_model),
             e.tolerance,
-            if e.identifiable {
-                ""
-            } else if e.applies {
-                "  not identifiable: kept as assumed"
-            } else {
-                "  not in the rig's URDF: nothing to fit"
+            match (e.identifiable, problem.why_not_fitted(i)) {
+                (true, _) => String::new(),
+                (false, None) => "  not identifiable: kept as assumed".into(),
+                (false, Some(why)) => format!("  not fitted: {why}"),
             }
         );
     }
@@ -457,17 +487,27 @@ fn print_summary(
             ident.chi2_per_dof
         ),
     }
+    for (k, e) in ident.encoders.iter().enumerate() {
+        let (per_unit, unit) = if record::JOINTS[e.joint].ends_with("prismatic") {
+            (1e6, "µm")
+        } else {
+            (1e3 * 180.0 / std::f64::consts::PI, "mdeg")
+        };
+        println!(
+            "{} encoder: the fitted twin follows its log to {} {unit} RMS (its count {} {unit})",
+            record::JOINTS[e.joint],
+            significant(ident.rms_after[6 + k] * per_unit),
+            significant(e.resolution * per_unit),
+        );
+    }
     for sentence in ident.estimates.iter().flat_map(|e| e.model_error()) {
         println!("model error: {sentence}");
-    }
-    for e in explanation {
-        println!("{}", e.sentence);
     }
 }
 
 /// `aligned.csv`: per overlap sample the command time, the record, the twin as
 /// assumed, eq. 6.x and the fitted twin.
-fn aligned_csv(c: &compare::Comparison, fitted: &[Vec<f64>; 6]) -> String {
+fn aligned_csv(c: &compare::Comparison, fitted: &[Vec<f64>]) -> String {
     let mut out = String::from("time_s");
     for prefix in ["record", "twin", "thesis", "fitted"] {
         for (k, axis) in AXES.iter().enumerate() {
@@ -486,4 +526,17 @@ fn aligned_csv(c: &compare::Comparison, fitted: &[Vec<f64>; 6]) -> String {
         out.push('\n');
     }
     out
+}
+
+/// `x` to three significant digits: fixed where that is short, else in e-notation.
+fn significant(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let magnitude = x.abs().log10().floor() as i32;
+    if (-3..5).contains(&magnitude) {
+        format!("{x:.*}", (2 - magnitude).max(0) as usize)
+    } else {
+        format!("{x:.2e}")
+    }
 }

@@ -124,19 +124,46 @@ fn spec_of(scenario: &Scenario) -> Result<&crate::sensor::imu::ImuSpec, StudyErr
 }
 
 /// The whole of `record` in physical units ([`physical`]), on its own times, for the
-/// identification.
+/// identification: the sensor's channels, then each encoder log that moves (its count
+/// the smallest step it makes).
 pub fn record_data(
     record: &SensorChannels,
     scenario: &Scenario,
 ) -> Result<super::Data, StudyError> {
-    let values = physical(record, scenario)?;
+    let mut values = physical(record, scenario)?;
     let n = values.first().map_or(0, Vec::len);
+    let mut encoders = Vec::new();
+    for log in &record.joints {
+        if log.kind != crate::record::JointKind::Encoder {
+            continue;
+        }
+        if let Some(resolution) = count_of(&log.values) {
+            encoders.push(super::Encoder {
+                joint: log.joint,
+                resolution,
+            });
+            values.push(log.values.clone());
+        }
+    }
     Ok(super::Data {
         times_s: (0..n)
             .map(|k| record.start_s + k as f64 * record.interval_s)
             .collect(),
-        values: std::array::from_fn(|c| values[c].clone()),
+        values,
+        encoders,
     })
+}
+
+/// The count of a log in whole counts: the smallest step between neighbouring
+/// samples (less than a billionth of the log's largest value is its decimals'
+/// rounding, not a step); None where it never moves.
+fn count_of(values: &[f64]) -> Option<f64> {
+    let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    values
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .filter(|&d| d > 1e-9 * scale)
+        .min_by(f64::total_cmp)
 }
 
 /// Aligns and compares `record` with the twin's prediction of `scenario` (the

@@ -30,17 +30,14 @@ impl Fit<'_, '_> {
     }
 
     /// The record less the twin at `z`, per channel (not whitened).
-    fn residual(&self, z: &na34::DVector<f64>) -> [Vec<f64>; 6] {
+    fn residual(&self, z: &na34::DVector<f64>) -> Channels {
         self.problem
             .residual_near(&self.theta(z), &self.local, self.data)
     }
 
     /// Half the whitened residual's sum of squares at `z`, as the crate counts it.
     fn cost(&self, z: &na34::DVector<f64>) -> f64 {
-        let r = self.residual(z);
-        0.5 * (0..6)
-            .map(|c| whiten(&r[c], self.noise[c]).map(|e| e * e).sum::<f64>())
-            .sum::<f64>()
+        0.5 * chi2(&self.residual(z), &self.noise)
     }
 }
 
@@ -58,11 +55,10 @@ impl levenberg_marquardt::LeastSquaresProblem<f64, na34::Dyn, na34::Dyn> for Fit
     }
 
     fn residuals(&self) -> Option<na34::DVector<f64>> {
-        let r = self.residual(&self.z);
-        let white: Vec<f64> = (0..6)
-            .flat_map(|c| whiten(&r[c], self.noise[c]).collect::<Vec<_>>())
-            .collect();
-        Some(na34::DVector::from_vec(white))
+        Some(na34::DVector::from_vec(whitened(
+            &self.residual(&self.z),
+            &self.noise,
+        )))
     }
 
     fn jacobian(&self) -> Option<na34::DMatrix<f64>> {
@@ -71,14 +67,7 @@ impl levenberg_marquardt::LeastSquaresProblem<f64, na34::Dyn, na34::Dyn> for Fit
                 .sensitivities_near(&self.theta(&self.z), &self.local, &self.data.times_s);
         let m: usize = self.data.values.iter().map(Vec::len).sum();
         let mut j = na34::DMatrix::zeros(m, self.basis.len());
-        let white: Vec<Vec<f64>> = d
-            .iter()
-            .map(|col| {
-                (0..6)
-                    .flat_map(|c| whiten(&col[c], self.noise[c]).collect::<Vec<_>>())
-                    .collect()
-            })
-            .collect();
+        let white: Vec<Vec<f64>> = d.iter().map(|col| whitened(col, &self.noise)).collect();
         for (col, b) in self.basis.iter().enumerate() {
             for (i, w) in white.iter().enumerate() {
                 if b[i] != 0.0 {

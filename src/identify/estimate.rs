@@ -38,6 +38,13 @@ pub struct Estimate {
     /// How far it moves when the first and last [`TRANSIENT_S`] of the move are left
     /// out (display units): the share of the start's and the stop's transients.
     pub transient_shift: f64,
+    /// The model's own error in it (display units): the engine's and the transients'
+    /// shares together, √(engine² + transient²). A record that says more than the twin
+    /// reproduces of a rig (the card's encoder log: its counts pin the servo gain to
+    /// parts in a million) is as sure as this, not as its noise alone.
+    pub sigma_model: f64,
+    /// 1σ with the model's error: √(σ² + σ_model²) (display units).
+    pub sigma_total: f64,
 }
 
 /// The record at rest is taken up to this long before the command's start (s).
@@ -120,10 +127,10 @@ pub struct Identification {
     pub correlation: Vec<Vec<f64>>,
     /// The record's noise per channel, from the residual after the first fit.
     pub noise: Noise,
-    /// RMS of the residual per channel before and after the fit.
-    pub rms_before: [f64; 6],
+    /// RMS of the residual per channel ([`Noise`]'s order) before and after the fit.
+    pub rms_before: Vec<f64>,
     /// After.
-    pub rms_after: [f64; 6],
+    pub rms_after: Vec<f64>,
     /// χ² of the whitened residual per degree of freedom.
     pub chi2_per_dof: f64,
     /// The record's noise at rest before the move, where the fit does not reach: per
@@ -137,9 +144,11 @@ pub struct Identification {
     /// The record's times of the samples fitted: the move as the fit times it (s).
     pub times_s: Vec<f64>,
     /// The residual after the fit, per channel at those times.
-    pub residual: [Vec<f64>; 6],
+    pub residual: Channels,
     /// The twin's reading after the fit.
-    pub fitted: [Vec<f64>; 6],
+    pub fitted: Channels,
+    /// The record's encoder logs fitted, in the channels' order after the sensor's.
+    pub encoders: Vec<Encoder>,
     /// Levenberg–Marquardt evaluations (first fit, second fit).
     pub evaluations: (usize, usize),
     /// Physics runs and their summed wall time (s).
@@ -225,15 +234,24 @@ impl Identification {
     }
 }
 
-/// `fitted.toml`'s `[simulation]`: the friction scale of `theta`, where it acts on the
-/// rig (nothing on a rig without Coulomb friction).
+/// `fitted.toml`'s `[simulation]`: the friction's scales of `theta`, those that act on
+/// the rig (nothing on a rig without friction).
 fn friction_overlay(problem: &Problem, theta: &[f64; COUNT]) -> String {
-    if !problem.acts()[JOINT_FRICTION] {
+    let acts = problem.acts();
+    let keys = [
+        (JOINT_FRICTION, "joint_friction_scale", "friction"),
+        (JOINT_DAMPING, "joint_damping_scale", "damping"),
+    ];
+    let lines: Vec<String> = keys
+        .iter()
+        .filter(|(i, _, _)| acts[*i])
+        .map(|&(i, key, what)| {
+            let value = (theta[i].max(0.0) * 1e4).round() / 1e4;
+            format!("{key} = {value:<18} # the URDF's joint <dynamics {what}> times it\n")
+        })
+        .collect();
+    if lines.is_empty() {
         return String::new();
     }
-    format!(
-        "\n[simulation]                       # the URDF's joint <dynamics friction> times it\n\
-         joint_friction_scale = {}\n",
-        (theta[JOINT_FRICTION].max(0.0) * 1e4).round() / 1e4
-    )
+    format!("\n[simulation]\n{}", lines.concat())
 }

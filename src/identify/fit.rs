@@ -12,8 +12,10 @@ use super::parameters::*;
 use super::problem::*;
 use crate::study::StudyError;
 
-pub(super) fn rms_of(r: &[Vec<f64>; 6]) -> [f64; 6] {
-    std::array::from_fn(|c| crate::study::rms(r[c].iter().copied()))
+pub(super) fn rms_of(r: &Channels) -> Vec<f64> {
+    r.iter()
+        .map(|c| crate::study::rms(c.iter().copied()))
+        .collect()
 }
 
 /// The eigen-split of `info` over the parameters `free` (the others held): the
@@ -112,7 +114,8 @@ pub fn identify(
         .as_ref()
         .ok_or(StudyError::NoSensor)?;
     let interval = data.times_s.get(1).map_or(1.0, |t| t - data.times_s[0]);
-    let stated = predicted_noise(spec, 1.0 / interval, problem.scenario.simulation.dt_s);
+    let mut stated = predicted_noise(spec, 1.0 / interval, problem.scenario.simulation.dt_s);
+    stated.extend(record.encoders.iter().map(|e| quantisation(e.resolution)));
     let mut searched = assumed;
     searched[INTERVAL] = start.interval_s;
     let local = problem.local(&searched, &data.times_s)?;
@@ -128,6 +131,7 @@ pub fn identify(
     let data = &record.during(first[TIME_OFFSET], duration);
     let local = problem.local(&near.theta, &data.times_s)?;
     let noise = measured_noise(&problem.residual_near(&first, &local, data));
+    let noise = at_least_counts(noise, record);
     let d = problem.sensitivities_near(&first, &local, &data.times_s);
     let (kept, unidentified, fixed) = determined(&information(&d, &noise), &acts);
     // Start the final fit at the first fit's place within the determined directions.
@@ -137,15 +141,20 @@ pub fn identify(
         .iter()
         .map(|b| b.iter().zip(&u_first).map(|(x, y)| x * y).sum())
         .collect();
-    let (theta, evaluations_b, local) =
-        minimise(problem, data, noise, assumed, kept.clone(), z0, local)?;
+    let (theta, evaluations_b, local) = minimise(
+        problem,
+        data,
+        noise.clone(),
+        assumed,
+        kept.clone(),
+        z0,
+        local,
+    )?;
 
     // The covariance of the final fit, in tolerance units: V (J_zᵀ J_z)⁻¹ Vᵀ · χ²/dof.
     let residual = problem.residual(&theta, data)?;
     let m: usize = residual.iter().map(Vec::len).sum();
-    let chi2: f64 = (0..6)
-        .map(|c| whiten(&residual[c], noise[c]).map(|e| e * e).sum::<f64>())
-        .sum();
+    let chi2 = chi2(&residual, &noise);
     let dof = (m - kept.len()).max(1) as f64;
     let chi2_per_dof = chi2 / dof;
     let (rest_noise, chi2_per_dof_at_rest) = at_rest(record, &theta, &residual, dof);
@@ -164,18 +173,22 @@ pub fn identify(
             let p = PARAMETERS[i];
             let identifiable = !fixed[i];
             let shown = |x: f64| x * p.per_si;
+            let sigma = full[(i, i)].max(0.0).sqrt() * p.tolerance_si * p.per_si;
+            let sigma_model = shown(engine[i].hypot(steady[i]) * p.tolerance_si);
             Estimate {
                 key: p.key,
                 unit: p.unit,
                 assumed: shown(assumed[i]),
                 fitted: shown(theta[i]),
-                sigma: full[(i, i)].max(0.0).sqrt() * p.tolerance_si * p.per_si,
+                sigma,
                 sigma_held: cov[(i, i)].max(0.0).sqrt() * p.tolerance_si * p.per_si,
                 tolerance: p.tolerance_si * p.per_si,
                 identifiable,
                 applies: acts[i],
                 engine_shift: shown(engine[i] * p.tolerance_si),
                 transient_shift: shown(steady[i] * p.tolerance_si),
+                sigma_model,
+                sigma_total: sigma.hypot(sigma_model),
             }
         })
         .collect();
@@ -197,6 +210,7 @@ pub fn identify(
         chi2_per_dof_at_rest,
         residual,
         fitted,
+        encoders: record.encoders.clone(),
         evaluations: (evaluations_a, evaluations_b),
         physics: problem.physics_runs(),
         wall_s: wall.elapsed().as_secs_f64(),
@@ -293,16 +307,15 @@ pub fn bound(
 /// V (Vᵀ Dᵀ W D V)⁻¹ Vᵀ Dᵀ W r, each channel whitened by `noise` as its own series.
 /// Zero where the information there is singular.
 fn step_toward(
-    d: &[[Vec<f64>; 6]],
-    toward: &[Vec<f64>; 6],
+    d: &[Channels],
+    toward: &Channels,
     noise: &Noise,
     v: &DMatrix<f64>,
     inside: std::ops::Range<usize>,
 ) -> Vec<f64> {
-    let white = |x: &[Vec<f64>; 6]| -> Vec<f64> {
-        (0..6)
-            .flat_map(|c| whiten(&x[c][inside.clone()], noise[c]).collect::<Vec<_>>())
-            .collect()
+    let white = |x: &Channels| -> Vec<f64> {
+        let inner: Channels = x.iter().map(|c| c[inside.clone()].to_vec()).collect();
+        whitened(&inner, noise)
     };
     let columns: Vec<Vec<f64>> = d.iter().map(white).collect();
     let r = white(toward);
@@ -317,29 +330,41 @@ fn step_toward(
     }
 }
 
+/// `noise` with each encoder log's spread at least its count's rounding: a joint at
+/// rest reads one count, and a log whose residual sits within a count is no surer
+/// than its count.
+fn at_least_counts(mut noise: Noise, record: &Data) -> Noise {
+    for (n, e) in noise[6..].iter_mut().zip(&record.encoders) {
+        let counted = quantisation(e.resolution);
+        if n.sigma < counted.sigma {
+            *n = counted;
+        }
+    }
+    noise
+}
+
 /// The noise of `record` at rest before the move, up to [`REST_GUARD_S`] before the
-/// command's start at `theta` (None with fewer than [`REST_SAMPLES`] samples), and the
-/// χ² per degree of freedom (`dof`) of `residual` against it.
+/// command's start at `theta` (None with fewer than [`REST_SAMPLES`] samples; an
+/// encoder's at least its count's, [`at_least_counts`]), and the χ² per degree of
+/// freedom (`dof`) of `residual` against it.
 fn at_rest(
     record: &Data,
     theta: &[f64; COUNT],
-    residual: &[Vec<f64>; 6],
+    residual: &Channels,
     dof: f64,
 ) -> (Option<Noise>, Option<f64>) {
     let samples: Vec<usize> = (0..record.times_s.len())
         .filter(|&k| record.times_s[k] < theta[TIME_OFFSET] - REST_GUARD_S)
         .collect();
     let noise = (samples.len() >= REST_SAMPLES).then(|| {
-        measured_noise(&std::array::from_fn(|c| {
-            samples.iter().map(|&k| record.values[c][k]).collect()
-        }))
+        let at_rest: Channels = record
+            .values
+            .iter()
+            .map(|v| samples.iter().map(|&k| v[k]).collect())
+            .collect();
+        at_least_counts(measured_noise(&at_rest), record)
     });
-    let chi2 = noise.map(|rest| {
-        (0..6)
-            .map(|c| whiten(&residual[c], rest[c]).map(|e| e * e).sum::<f64>())
-            .sum::<f64>()
-            / dof
-    });
+    let chi2 = noise.as_ref().map(|rest| chi2(residual, rest) / dof);
     (noise, chi2)
 }
 
@@ -351,27 +376,26 @@ fn model_error(
     problem: &Problem,
     theta: &[f64; COUNT],
     data: &Data,
-    d: &[[Vec<f64>; 6]],
+    d: &[Channels],
     noise: &Noise,
     v: &DMatrix<f64>,
-    residual: &[Vec<f64>; 6],
+    residual: &Channels,
 ) -> Result<(Vec<f64>, Vec<f64>), StudyError> {
     let mut fine = problem.scenario.clone();
     fine.simulation.dt_s /= crate::study::CONVERGENCE_REFINEMENT as f64;
-    let fine_problem = Problem::new(problem.model, &fine, problem.simulate_s)?;
+    let fine_problem = Problem::new(problem.model, &fine, problem.simulate_s)?
+        .reading_encoders(problem.encoders().to_vec());
     let (coarse, finer) = (
         problem.predict(theta, &data.times_s)?,
         fine_problem.predict(theta, &data.times_s)?,
     );
     // The record less the finer twin is the residual less this; the residual's own
     // part the final fit has already taken up.
-    let toward_fine: [Vec<f64>; 6] = std::array::from_fn(|c| {
-        coarse[c]
-            .iter()
-            .zip(&finer[c])
-            .map(|(a, b)| a - b)
-            .collect()
-    });
+    let toward_fine: Channels = coarse
+        .iter()
+        .zip(&finer)
+        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x - y).collect())
+        .collect();
     let engine = step_toward(d, &toward_fine, noise, v, 0..data.times_s.len());
     let duration = problem.scenario.profile.duration_s;
     let first = theta[TIME_OFFSET] + TRANSIENT_S;

@@ -66,6 +66,6 @@ pub mod search;
 
 pub use estimate::*;
 pub use fit::{bound, identify};
-pub use noise::{ChannelNoise, Noise, measured_noise, predicted_noise};
+pub use noise::{ChannelNoise, Channels, Noise, measured_noise, predicted_noise, quantisation};
 pub use parameters::*;
-pub use problem::{Data, FRICTION_DT_S, Problem};
+pub use problem::{Data, Encoder, FRICTION_DT_S, Problem};

@@ -17,7 +17,7 @@ pub struct Parameter {
     /// The resolution a test needs (SI): issue #13's tolerances of the designed test
     /// (position 1 mm, rotation 0.1°, interval 0.005 ms, scale 0.2 %, bias 2 mg and
     /// 0.05 °/s), 1 % of the servo gain, 0.05 ms of the time offset, and 5 % of the
-    /// Coulomb friction the rig's URDF declares.
+    /// Coulomb friction and of the viscous damping the rig's URDF declares.
     pub tolerance_si: f64,
     /// Whether it changes the plate's motion (the physics is re-run when it moves).
     pub moves_plate: bool,
@@ -49,7 +49,7 @@ pub(super) const DEG: f64 = 180.0 / std::f64::consts::PI;
 pub(super) const MG: f64 = 1.0 / (1e-3 * STANDARD_GRAVITY);
 
 /// How many parameters are fitted.
-pub const COUNT: usize = 22;
+pub const COUNT: usize = 23;
 /// Index of the card's actual contour interval (s).
 pub const INTERVAL: usize = 0;
 /// Index of the servos' gain scale: every PD gain times it.
@@ -73,6 +73,10 @@ pub const GYRO_SCALE: usize = 18;
 /// `<dynamics friction>` times it (`simulation.joint_friction_scale`). It acts only on
 /// a rig whose URDF declares Coulomb friction ([`Problem::acts`](super::Problem::acts)).
 pub const JOINT_FRICTION: usize = 21;
+/// Index of the joints' viscous damping scale: every actuated joint's URDF
+/// `<dynamics damping>` times it (`simulation.joint_damping_scale`). It acts only on a
+/// rig whose URDF declares damping.
+pub const JOINT_DAMPING: usize = 22;
 
 /// The parameters, in index order.
 pub const PARAMETERS: [Parameter; COUNT] = [
@@ -98,6 +102,7 @@ pub const PARAMETERS: [Parameter; COUNT] = [
     parameter("gyro_scale_y_percent", "%", 100.0, 0.002, false, true),
     parameter("gyro_scale_z_percent", "%", 100.0, 0.002, false, true),
     parameter("joint_friction_scale", "", 1.0, 0.05, true, false),
+    parameter("joint_damping_scale", "", 1.0, 0.05, true, false),
 ];
 
 /// A direction of the parameters that the record determines to worse than this many

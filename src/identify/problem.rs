@@ -1,13 +1,15 @@
 //! The identification's problem: the twin as a function of the parameters (the physics
-//! re-run only when the card's interval, the servos' gain or the joints' friction moves,
-//! cached by their value; the sensor's parameters re-read the stored motion), its
-//! residual against the record and its derivatives.
+//! re-run only when the card's interval, the servos' gain or the joints' friction or
+//! damping moves, cached by their value; the sensor's parameters re-read the stored
+//! motion), its residual against the record (the sensor's channels and the card's
+//! encoder logs) and its derivatives.
 
 use std::sync::{Arc, Mutex};
 
 use nalgebra::{UnitQuaternion, Vector3};
 use rayon::prelude::*;
 
+use super::noise::Channels;
 use super::parameters::*;
 use crate::model::RigModel;
 use crate::physics::PlateMotion;
@@ -16,24 +18,36 @@ use crate::pipeline::profile::{self, Trajectory};
 use crate::pipeline::setpoints::SetpointTable;
 use crate::scenario::Scenario;
 use crate::sensor::imu::{self, ImuSpec, ImuState};
-use crate::study::{StudyError, safe_plan, simulated_plate};
+use crate::study::{Simulated, StudyError, safe_plan, simulated_plate};
 
 /// The record as the fit sees it: per channel the samples in physical units at
 /// `times_s` (the record's own time base).
 pub struct Data {
     /// Record times of the samples (s), uniform.
     pub times_s: Vec<f64>,
-    /// Per channel, the samples (m/s², rad/s).
-    pub values: [Vec<f64>; 6],
+    /// Per channel, the samples: the sensor's six (m/s², rad/s), then one per encoder
+    /// log of [`Data::encoders`] (m, rad).
+    pub values: Channels,
+    /// The card's encoder logs the record has, in `values`' order after the sensor's.
+    pub encoders: Vec<Encoder>,
+}
+
+/// An encoder log of the record: which actuated joint it reads and its count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Encoder {
+    /// The joint, in [`crate::record::JOINTS`] order.
+    pub joint: usize,
+    /// Its count (m or rad): the smallest step the log makes.
+    pub resolution: f64,
 }
 
 /// The parameters a physics run depends on: the card's interval, the gain scale and
-/// the friction scale (where it acts on the rig).
-pub(super) type PhysicsKey = [f64; 3];
+/// the friction's scales (where they act on the rig).
+pub(super) type PhysicsKey = [f64; 4];
 /// The parameters that move the plate, in [`PhysicsKey`]'s order.
-const PHYSICS: [usize; 3] = [INTERVAL, SERVO_GAIN, JOINT_FRICTION];
-/// A physics run's plate, one motion per step, shared between the fit's threads.
-pub(super) type Motion = Arc<Vec<PlateMotion>>;
+const PHYSICS: [usize; 4] = [INTERVAL, SERVO_GAIN, JOINT_FRICTION, JOINT_DAMPING];
+/// A physics run's plate and joints, one per step, shared between the fit's threads.
+pub(super) type Motion = Arc<Simulated>;
 
 /// The fit's physics step on a rig with Coulomb friction, at most (s). At the default
 /// 1 ms the twin's joints stick and slip at its steps' ends (`tests/physics_reference.rs`,
@@ -52,7 +66,12 @@ impl Data {
             .collect();
         Self {
             times_s: inside.iter().map(|&k| self.times_s[k]).collect(),
-            values: std::array::from_fn(|c| inside.iter().map(|&k| self.values[c][k]).collect()),
+            values: self
+                .values
+                .iter()
+                .map(|v| inside.iter().map(|&k| v[k]).collect())
+                .collect(),
+            encoders: self.encoders.clone(),
         }
     }
 }
@@ -71,6 +90,9 @@ pub struct Problem<'a> {
     pub(super) simulate_s: f64,
     /// Which parameters act on this rig ([`Problem::acts`]).
     acts: [bool; COUNT],
+    /// The actuated joints whose encoders the record logs, read after the sensor's
+    /// channels ([`Problem::reading_encoders`]).
+    encoders: Vec<usize>,
     /// Physics runs made, by their parameters.
     pub(super) cache: Mutex<Vec<(PhysicsKey, Motion)>>,
     /// Physics runs and their wall time (s).
@@ -98,6 +120,8 @@ impl<'a> Problem<'a> {
         base.daq.quantise = false;
         let mut acts = [true; COUNT];
         acts[JOINT_FRICTION] = model.joints.iter().any(|j| j.dynamics.friction != 0.0);
+        // The damping acts once the record has an encoder log (`reading_encoders`).
+        acts[JOINT_DAMPING] = false;
         let mut scenario = scenario.clone();
         if acts[JOINT_FRICTION] {
             scenario.simulation.dt_s = scenario.simulation.dt_s.min(FRICTION_DT_S);
@@ -105,6 +129,7 @@ impl<'a> Problem<'a> {
         Ok(Self {
             model,
             acts,
+            encoders: Vec::new(),
             scenario,
             trajectory,
             table,
@@ -115,9 +140,42 @@ impl<'a> Problem<'a> {
         })
     }
 
-    /// Which parameters act on this rig: all but the friction scale where the URDF
-    /// declares no Coulomb friction (a scale of nothing, not fitted and not reported
-    /// as a direction the record leaves open).
+    /// The same twin reading, after the sensor's six channels, the encoders of
+    /// `joints` ([`crate::record::JOINTS`] order), as a record with those encoder logs
+    /// has them ([`Data::encoders`]).
+    /// The joints' damping is fitted then, where the URDF declares it: from the
+    /// sensor alone it is not (see [`Problem::why_not_fitted`]).
+    pub fn reading_encoders(mut self, joints: Vec<usize>) -> Self {
+        self.acts[JOINT_DAMPING] = !joints.is_empty() && self.declares_damping();
+        self.encoders = joints;
+        self
+    }
+
+    fn declares_damping(&self) -> bool {
+        self.model.joints.iter().any(|j| j.dynamics.damping != 0.0)
+    }
+
+    /// Why parameter `i` is not fitted on this rig and record (None where it is
+    /// fitted).
+    pub fn why_not_fitted(&self, i: usize) -> Option<&'static str> {
+        match (self.acts[i], i) {
+            (true, _) => None,
+            (false, JOINT_DAMPING) if self.declares_damping() => Some(
+                "the sensor alone does not tell it from the servo gain: give the card's encoder log",
+            ),
+            (false, _) => Some("not in the rig's URDF: nothing to fit"),
+        }
+    }
+
+    /// The actuated joints whose encoders the twin reads after the sensor's channels.
+    pub fn encoders(&self) -> &[usize] {
+        &self.encoders
+    }
+
+    /// Which parameters act on this rig and record: all but a friction scale where
+    /// the URDF declares none of that friction (a scale of nothing, not fitted and not
+    /// reported as a direction the record leaves open), and the damping's without an
+    /// encoder log.
     pub fn acts(&self) -> [bool; COUNT] {
         self.acts
     }
@@ -130,6 +188,7 @@ impl<'a> Problem<'a> {
         theta[SERVO_GAIN] = 1.0;
         theta[TIME_OFFSET] = time_offset_s;
         theta[JOINT_FRICTION] = self.scenario.simulation.joint_friction_scale;
+        theta[JOINT_DAMPING] = self.scenario.simulation.joint_damping_scale;
         for i in 0..3 {
             theta[POSITION + i] = s.plate_from_sensor.translation.vector[i];
             theta[ACCEL_BIAS + i] = s.accel.bias[i];
@@ -155,11 +214,13 @@ impl<'a> Problem<'a> {
     }
 
     /// The scenario with the physics parameters of `theta`: the card at the fitted
-    /// interval, every PD gain scaled, the Coulomb friction scaled (at least none).
+    /// interval, every PD gain scaled, the Coulomb friction and the damping scaled (at
+    /// least none).
     pub fn physics_scenario(&self, theta: &[f64; COUNT]) -> Scenario {
         let mut s = self.scenario.clone();
         s.controller.actual_interval_s = theta[INTERVAL];
         s.simulation.joint_friction_scale = theta[JOINT_FRICTION].max(0.0);
+        s.simulation.joint_damping_scale = theta[JOINT_DAMPING].max(0.0);
         let g = &mut s.simulation.gains;
         let k = theta[SERVO_GAIN];
         g.prismatic_kp_n_m *= k;
@@ -170,11 +231,11 @@ impl<'a> Problem<'a> {
     }
 
     /// What the physics run of `theta` depends on: its physics parameters, the
-    /// friction scale at least none and nothing where it does not act.
+    /// friction's scales at least none and nothing where they do not act.
     fn physics_key(&self, theta: &[f64; COUNT]) -> PhysicsKey {
         PHYSICS.map(|i| match (self.acts[i], i) {
             (false, _) => 0.0,
-            (true, JOINT_FRICTION) => theta[i].max(0.0),
+            (true, JOINT_FRICTION | JOINT_DAMPING) => theta[i].max(0.0),
             (true, _) => theta[i],
         })
     }
@@ -230,17 +291,54 @@ impl<'a> Problem<'a> {
         *self.physics.lock().expect("physics")
     }
 
-    /// The twin's noiseless reading at every record time of `data` with `theta`.
-    pub fn predict(
-        &self,
-        theta: &[f64; COUNT],
-        times_s: &[f64],
-    ) -> Result<[Vec<f64>; 6], StudyError> {
+    /// The twin's noiseless reading at every record time `times_s` with `theta`: the
+    /// sensor's six channels, then the encoders it reads.
+    pub fn predict(&self, theta: &[f64; COUNT], times_s: &[f64]) -> Result<Channels, StudyError> {
         let motion = self.motion(theta)?;
         Ok(self.read(theta, &motion, times_s))
     }
 
-    fn read(&self, theta: &[f64; COUNT], motion: &[PlateMotion], times_s: &[f64]) -> [Vec<f64>; 6] {
+    /// The sensor of `theta` reading `motion`'s plate, and the encoders its joints.
+    fn read(&self, theta: &[f64; COUNT], motion: &Simulated, times_s: &[f64]) -> Channels {
+        let mut out = self.read_sensor(theta, &motion.plate, times_s);
+        out.extend(self.read_encoders(theta, &motion.joints, times_s));
+        out
+    }
+
+    /// The encoders at `times_s` with the record's start of `theta`: at rest before
+    /// the card's start (`joints[0]`), linear between the steps' ends (`joints[k]` at
+    /// the end of step k), held after the last.
+    fn read_encoders(
+        &self,
+        theta: &[f64; COUNT],
+        joints: &[[f64; 6]],
+        times_s: &[f64],
+    ) -> Channels {
+        let dt = self.scenario.simulation.dt_s;
+        let last = joints.len() - 1;
+        self.encoders
+            .iter()
+            .map(|&c| {
+                times_s
+                    .iter()
+                    .map(|&t| {
+                        let x = ((t - theta[TIME_OFFSET]) / dt).clamp(0.0, last as f64);
+                        let k = (x.floor() as usize).min(last.saturating_sub(1));
+                        let u = x - k as f64;
+                        let next = joints[(k + 1).min(last)][c];
+                        joints[k][c] + u * (next - joints[k][c])
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn read_sensor(
+        &self,
+        theta: &[f64; COUNT],
+        motion: &[PlateMotion],
+        times_s: &[f64],
+    ) -> Channels {
         let spec = self.sensor(theta);
         let dt = self.scenario.simulation.dt_s;
         let gravity = Vector3::new(0.0, 0.0, self.scenario.simulation.gravity_m_s2);
@@ -267,7 +365,7 @@ impl<'a> Problem<'a> {
         let at = |t: f64| (t - theta[TIME_OFFSET]) / dt;
         let mut order: Vec<usize> = (0..times_s.len()).collect();
         order.sort_by(|&a, &b| times_s[a].total_cmp(&times_s[b]));
-        let mut out: [Vec<f64>; 6] = std::array::from_fn(|_| vec![0.0; times_s.len()]);
+        let mut out: Channels = vec![vec![0.0; times_s.len()]; 6];
         let mut put = |i: usize, r: &[f64; 6]| {
             for c in 0..6 {
                 out[c][i] = r[c];
@@ -299,15 +397,8 @@ impl<'a> Problem<'a> {
     }
 
     /// The record less the twin, per channel (not whitened).
-    pub fn residual(&self, theta: &[f64; COUNT], data: &Data) -> Result<[Vec<f64>; 6], StudyError> {
-        let m = self.predict(theta, &data.times_s)?;
-        Ok(std::array::from_fn(|c| {
-            data.values[c]
-                .iter()
-                .zip(&m[c])
-                .map(|(y, p)| y - p)
-                .collect()
-        }))
+    pub fn residual(&self, theta: &[f64; COUNT], data: &Data) -> Result<Channels, StudyError> {
+        Ok(less(&data.values, &self.predict(theta, &data.times_s)?))
     }
 
     /// The derivatives of the twin's reading at `times_s` along each parameter in
@@ -319,7 +410,7 @@ impl<'a> Problem<'a> {
         &self,
         theta: &[f64; COUNT],
         times_s: &[f64],
-    ) -> Result<Vec<[Vec<f64>; 6]>, StudyError> {
+    ) -> Result<Vec<Channels>, StudyError> {
         let local = self.local(theta, times_s)?;
         Ok(self.sensitivities_near(theta, &local, times_s))
     }
@@ -365,15 +456,7 @@ impl<'a> Problem<'a> {
                 let ((up, h), (down, _)) =
                     (self.shifted(theta, i, 1.0), self.shifted(theta, i, -1.0));
                 let (a, b) = (self.predict(&up, times_s)?, self.predict(&down, times_s)?);
-                Ok((
-                    i,
-                    std::array::from_fn(|c| {
-                        a[c].iter()
-                            .zip(&b[c])
-                            .map(|(x, y)| 0.5 * (x - y) / h)
-                            .collect()
-                    }),
-                ))
+                Ok((i, difference(&a, &b, h)))
             })
             .collect::<Result<Vec<_>, StudyError>>()?;
         Ok(Local {
@@ -392,13 +475,13 @@ impl<'a> Problem<'a> {
         theta: &[f64; COUNT],
         local: &Local,
         times_s: &[f64],
-    ) -> [Vec<f64>; 6] {
+    ) -> Channels {
         let mut out = self.read(theta, &local.motion, times_s);
         for (i, column) in &local.columns {
             let moved = (theta[*i] - local.theta[*i]) / PARAMETERS[*i].tolerance_si;
             if moved != 0.0 {
-                for c in 0..6 {
-                    for (o, d) in out[c].iter_mut().zip(&column[c]) {
+                for (o, d) in out.iter_mut().zip(column) {
+                    for (o, d) in o.iter_mut().zip(d) {
                         *o += moved * d;
                     }
                 }
@@ -413,15 +496,11 @@ impl<'a> Problem<'a> {
         theta: &[f64; COUNT],
         local: &Local,
         data: &Data,
-    ) -> [Vec<f64>; 6] {
-        let m = self.predict_near(theta, local, &data.times_s);
-        std::array::from_fn(|c| {
-            data.values[c]
-                .iter()
-                .zip(&m[c])
-                .map(|(y, p)| y - p)
-                .collect()
-        })
+    ) -> Channels {
+        less(
+            &data.values,
+            &self.predict_near(theta, local, &data.times_s),
+        )
     }
 
     /// The derivatives of [`Problem::predict_near`] at `theta` along each parameter
@@ -434,7 +513,7 @@ impl<'a> Problem<'a> {
         theta: &[f64; COUNT],
         local: &Local,
         times_s: &[f64],
-    ) -> Vec<[Vec<f64>; 6]> {
+    ) -> Vec<Channels> {
         (0..COUNT)
             .into_par_iter()
             .map(|i| {
@@ -442,7 +521,7 @@ impl<'a> Problem<'a> {
                     return column.clone();
                 }
                 if !self.acts[i] {
-                    return std::array::from_fn(|_| vec![0.0; times_s.len()]);
+                    return vec![vec![0.0; times_s.len()]; 6 + self.encoders.len()];
                 }
                 let ((up, h), (down, _)) =
                     (self.shifted(theta, i, 1.0), self.shifted(theta, i, -1.0));
@@ -450,12 +529,7 @@ impl<'a> Problem<'a> {
                     self.read(&up, &local.motion, times_s),
                     self.read(&down, &local.motion, times_s),
                 );
-                std::array::from_fn(|c| {
-                    a[c].iter()
-                        .zip(&b[c])
-                        .map(|(x, y)| 0.5 * (x - y) / h)
-                        .collect()
-                })
+                difference(&a, &b, h)
             })
             .collect()
     }
@@ -468,5 +542,21 @@ pub(super) struct Local {
     /// The parameters it was made at.
     pub(super) theta: [f64; COUNT],
     motion: Motion,
-    columns: Vec<(usize, [Vec<f64>; 6])>,
+    columns: Vec<(usize, Channels)>,
+}
+
+/// `a` less `b`, channel by channel.
+fn less(a: &Channels, b: &Channels) -> Channels {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x - y).collect())
+        .collect()
+}
+
+/// The central difference of `up` and `down`, a step of `h` each way.
+fn difference(up: &Channels, down: &Channels, h: f64) -> Channels {
+    up.iter()
+        .zip(down)
+        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| 0.5 * (x - y) / h).collect())
+        .collect()
 }

@@ -402,7 +402,7 @@ fn actuators(
                 velocity_limit: limit.velocity,
                 friction: JointDynamics {
                     friction: j.dynamics.friction * options.joint_friction_scale,
-                    ..j.dynamics
+                    damping: j.dynamics.damping * options.joint_damping_scale,
                 },
             });
         }

@@ -381,6 +381,12 @@ impl SimRig {
         out
     }
 
+    /// The actuated joints' positions now, changes from home (m, rad), in the step
+    /// report's order: what the card's encoders read.
+    pub fn joint_positions(&self) -> [f64; 6] {
+        std::array::from_fn(|c| self.encoder(&self.actuators[c]).0)
+    }
+
     fn encoder(&self, a: &Actuator) -> (f64, f64) {
         let (mb, link) = self
             .world
@@ -630,7 +636,10 @@ impl SimRig {
     /// on the lightest link alone). `rest` carries the explicit h v of the spring's
     /// h v⁺.
     ///
-    /// The joint's `viscous` friction is added to the damping and kept backward Euler.
+    /// The joint's `viscous` friction is added to the damping, Crank–Nicolson with it,
+    /// as the plate's reading takes it (the friction at the step's mean velocity): kept
+    /// backward Euler, its error was first order in the step, and a fit of the damping
+    /// from the card's encoders moved by 11σ at a quarter step.
     fn set_servo(&mut self, a: &Actuator, kp: f64, kd: f64, viscous: f64, rest: f64) {
         let h = self.options.dt_s / self.options.solver_iterations as f64;
         let axis = if a.prismatic { 0 } else { 3 };
@@ -641,7 +650,7 @@ impl SimRig {
             .expect("actuator joint");
         let dof = mb.link(link).expect("link").assembly_id();
         mb.damping_mut()[dof] = kd + viscous;
-        mb.armature_mut()[dof] = -(0.5 * h * kd + h * h * kp);
+        mb.armature_mut()[dof] = -(0.5 * h * (kd + viscous) + h * h * kp);
         if let Some(l) = mb.link_mut(link) {
             l.joint.set_spring(axis, kp, rest);
         }

@@ -32,10 +32,12 @@ pub struct SimOptions {
     pub project_closures: bool,
     /// What the actuated joints' Coulomb friction (URDF `<dynamics friction>`) is
     /// multiplied by (default 1): `twin compare` fits it on a rig whose URDF declares
-    /// Coulomb friction and writes it into `fitted.toml`. Their viscous damping is
-    /// the URDF's: a sensor's record alone does not determine it (README, "Joint
-    /// friction").
+    /// Coulomb friction and writes it into `fitted.toml`.
     pub joint_friction_scale: f64,
+    /// What the actuated joints' viscous damping (URDF `<dynamics damping>`) is
+    /// multiplied by (default 1): `twin compare` fits it where the record has the
+    /// card's encoder log (README, "Joint friction").
+    pub joint_damping_scale: f64,
     /// Servo gains.
     pub gains: ServoGains,
 }
@@ -49,6 +51,7 @@ impl Default for SimOptions {
             constraint_iterations: 4,
             project_closures: false,
             joint_friction_scale: 1.0,
+            joint_damping_scale: 1.0,
             gains: ServoGains::default(),
         }
     }
@@ -66,6 +69,7 @@ pub struct SimulationToml {
     constraint_iterations: Option<usize>,
     project_closures: Option<bool>,
     joint_friction_scale: Option<f64>,
+    joint_damping_scale: Option<f64>,
 }
 
 impl SimulationToml {
@@ -80,7 +84,7 @@ impl SimulationToml {
     }
 
     /// The physics options, with `gains` for the servos: dt > 0 and at least one
-    /// substep and one constraint iteration, the friction scale ≥ 0;
+    /// substep and one constraint iteration, the friction's scales ≥ 0;
     /// [`SimOptions::default`] where not given.
     pub fn options(&self, gains: ServoGains) -> Result<SimOptions, Invalid> {
         let defaults = SimOptions::default();
@@ -108,6 +112,10 @@ impl SimulationToml {
             joint_friction_scale: match self.joint_friction_scale {
                 None => defaults.joint_friction_scale,
                 Some(v) => config::non_negative("joint_friction_scale", v)?,
+            },
+            joint_damping_scale: match self.joint_damping_scale {
+                None => defaults.joint_damping_scale,
+                Some(v) => config::non_negative("joint_damping_scale", v)?,
             },
             gains,
             ..defaults

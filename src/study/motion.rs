@@ -23,6 +23,9 @@ pub(super) struct Motion {
     pub(super) plate: Vec<PlateMotion>,
     /// The physics steps (empty for the perfect servo).
     pub(super) trace: Vec<StepTrace>,
+    /// The actuated joints at rest on the card's first point, before its start
+    /// (changes from home, m and rad).
+    pub(super) rest_joints: [f64; 6],
     /// Link poses at the asked frame rate (physics only).
     pub(super) frames: Vec<Frame>,
     /// Largest closure gap (m).
@@ -60,6 +63,7 @@ pub(super) fn physics_motion(
     let failed = |e: physics::PhysicsError| StudyError::Failed(e.to_string());
     let mut rig = SimRig::new(model, &trajectory.samples[0].pose, options).map_err(failed)?;
     rig.settle(card, physics::SETTLE_S).map_err(failed)?;
+    let rest_joints = rig.joint_positions();
     let mut plate = Vec::with_capacity(steps);
     let mut trace = Vec::with_capacity(steps);
     let (mut gap, mut track_sq) = (0.0f64, 0.0);
@@ -91,6 +95,7 @@ pub(super) fn physics_motion(
     Ok(Motion {
         plate,
         trace,
+        rest_joints,
         frames,
         loop_closure_max_m: gap,
         tracking_sq_m2: track_sq,
@@ -170,6 +175,7 @@ pub(super) fn perfect_servo_motion(
     Ok(Motion {
         plate,
         trace: Vec::new(),
+        rest_joints: card.setpoint(0.0),
         frames: Vec::new(),
         loop_closure_max_m: 0.0,
         tracking_sq_m2: 0.0,
@@ -218,7 +224,16 @@ impl MotionKind {
     }
 }
 
-/// The physics twin's plate, one motion per step of `scenario`'s physics, its servos
+/// The physics twin's plate and actuated joints, one per step.
+pub(crate) struct Simulated {
+    /// The plate at the end of each step.
+    pub(crate) plate: Vec<PlateMotion>,
+    /// The actuated joints (changes from home, m and rad): at rest before the card's
+    /// start, then at the end of each step.
+    pub(crate) joints: Vec<[f64; 6]>,
+}
+
+/// The physics twin of `scenario`, one step after another of its physics, its servos
 /// following `card` after settling on the first point, for `duration_s` from the
 /// card's start: what the identification re-runs when a parameter moves the plate.
 pub(crate) fn simulated_plate(
@@ -227,9 +242,16 @@ pub(crate) fn simulated_plate(
     trajectory: &Trajectory,
     card: &Card,
     duration_s: f64,
-) -> Result<Vec<PlateMotion>, StudyError> {
+) -> Result<Simulated, StudyError> {
     let steps = (duration_s / scenario.simulation.dt_s).ceil() as usize;
-    Ok(physics_motion(model, scenario, trajectory, card, steps, 0.0)?.plate)
+    let motion = physics_motion(model, scenario, trajectory, card, steps, 0.0)?;
+    let joints = std::iter::once(motion.rest_joints)
+        .chain(motion.trace.iter().map(|s| s.report.position))
+        .collect();
+    Ok(Simulated {
+        plate: motion.plate,
+        joints,
+    })
 }
 
 /// Every plate motion that `variants` need, run in parallel: the physics twin or the

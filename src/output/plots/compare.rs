@@ -11,7 +11,7 @@ use crate::study::AXES;
 /// twin on a panel below.
 pub fn compare_figures(
     c: &crate::identify::compare::Comparison,
-    fitted: &[Vec<f64>; 6],
+    fitted: &[Vec<f64>],
     scenario: &str,
 ) -> Vec<Figure> {
     (0..6)

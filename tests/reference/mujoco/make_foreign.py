@@ -66,8 +66,10 @@ TRUTH = {
     "gyro_scale_x_percent": 0.3,
     "gyro_scale_y_percent": -0.2,
     "gyro_scale_z_percent": 1.1,
-    # The joints' Coulomb friction as the rig's URDF declares it (none on sp100d.urdf).
+    # The joints' Coulomb friction and damping as the rig's URDF declares them (none
+    # on sp100d.urdf).
     "joint_friction_scale": 1.0,
+    "joint_damping_scale": 1.0,
 }
 AFTER_S = 0.5  # the DAQ stopped this long after the card's last point
 # Other rigs (not committed; `--case NAME --out DIR`): what changes from the one above.
