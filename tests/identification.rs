@@ -760,7 +760,7 @@ const FRICTION_URDF: &str = "tests/reference/mujoco/sp100d_friction.urdf";
 /// friction), against its truth with the Coulomb friction scale `friction_scale` of
 /// what the model declares: every identifiable parameter right or named, and the
 /// clock, the DAQ's start and the friction scale (where it acts) identifiable and
-/// within [`WITHIN_SIGMAS`]. The identification.
+/// within [`WITHIN_SIGMAS`] ([`found`]). The identification.
 fn friction_fit(model: &RigModel, label: &str, friction_scale: f64) -> Identification {
     let (ident, mut truth, _) = foreign_fit_from(
         model,
@@ -772,25 +772,46 @@ fn friction_fit(model: &RigModel, label: &str, friction_scale: f64) -> Identific
         None,
     );
     truth["parameters"]["joint_friction_scale"] = friction_scale.into();
-    let (report, failures) = right_or_named(&ident, &truth);
-    eprintln!("{label}:\n{report}");
-    assert!(failures.is_empty(), "{label}: {failures:?}\n{report}");
     let clock_and_friction = [
         identify::INTERVAL,
         identify::TIME_OFFSET,
         identify::JOINT_FRICTION,
     ];
-    for e in clock_and_friction.map(|i| &ident.estimates[i]) {
-        let z = (e.fitted - truth["parameters"][e.key].as_f64().unwrap()) / e.sigma;
-        assert!(
-            !e.applies || (e.identifiable && z.abs() <= WITHIN_SIGMAS),
-            "{label}: {} fitted {} σ {} z {z:+.2}\n{report}",
+    found(label, &ident, &truth, &clock_and_friction);
+    ident
+}
+
+/// Every identifiable parameter of `ident` right or named ([`right_or_named`]), and
+/// each of `rig` that acts identifiable and the `truth` within [`WITHIN_SIGMAS`] of
+/// its σ with the model's error (`sigma_total`).
+fn found(label: &str, ident: &Identification, truth: &serde_json::Value, rig: &[usize]) {
+    let (report, failures) = right_or_named(ident, truth);
+    eprintln!("{label}:\n{report}");
+    assert!(failures.is_empty(), "{label}: {failures:?}\n{report}");
+    for e in rig
+        .iter()
+        .map(|&i| &ident.estimates[i])
+        .filter(|e| e.applies)
+    {
+        let error = e.fitted - truth["parameters"][e.key].as_f64().unwrap();
+        let z = error / e.sigma_total;
+        eprintln!(
+            "{label}: {} {:.6} σ {:.2e} model {:.2e}: z {:+.2} of σ, {z:+.2} with the model's error",
             e.key,
             e.fitted,
-            e.sigma
+            e.sigma,
+            e.sigma_model,
+            error / e.sigma
+        );
+        assert!(
+            e.identifiable && z.abs() <= WITHIN_SIGMAS,
+            "{label}: {} fitted {} σ {} model {} z {z:+.2}\n{report}",
+            e.key,
+            e.fitted,
+            e.sigma,
+            e.sigma_model
         );
     }
-    ident
 }
 
 /// A record of the independent rig with joint friction (`make_foreign.py --case
@@ -852,9 +873,6 @@ fn encoder_fit(label: &str, friction_told: f64, damping_told: f64) -> Identifica
     );
     truth["parameters"]["joint_friction_scale"] = (1.0 / friction_told).into();
     truth["parameters"]["joint_damping_scale"] = (1.0 / damping_told).into();
-    let (report, failures) = right_or_named(&ident, &truth);
-    eprintln!("{label}:\n{report}");
-    assert!(failures.is_empty(), "{label}: {failures:?}\n{report}");
     let rig = [
         identify::INTERVAL,
         identify::TIME_OFFSET,
@@ -862,26 +880,7 @@ fn encoder_fit(label: &str, friction_told: f64, damping_told: f64) -> Identifica
         identify::JOINT_FRICTION,
         identify::JOINT_DAMPING,
     ];
-    for e in rig.map(|i| &ident.estimates[i]) {
-        let error = e.fitted - truth["parameters"][e.key].as_f64().unwrap();
-        let z = error / e.sigma_total;
-        eprintln!(
-            "{label}: {} {:.6} σ {:.2e} model {:.2e}: z {:+.2} of σ, {z:+.2} with the model's error",
-            e.key,
-            e.fitted,
-            e.sigma,
-            e.sigma_model,
-            error / e.sigma
-        );
-        assert!(
-            e.identifiable && z.abs() <= WITHIN_SIGMAS,
-            "{label}: {} fitted {} σ {} model {} z {z:+.2}\n{report}",
-            e.key,
-            e.fitted,
-            e.sigma,
-            e.sigma_model
-        );
-    }
+    found(label, &ident, &truth, &rig);
     ident
 }
 
@@ -904,15 +903,7 @@ fn with_the_encoder_log_the_fit_finds_the_friction_the_damping_and_the_clock() {
         2.0,
     );
     let model = RigModel::load(common::repo_path(FRICTION_URDF)).unwrap();
-    let (alone, _, _) = foreign_fit_from(
-        &model,
-        "foreign_friction.csv",
-        "foreign_friction_truth.json",
-        "scenarios/mixed6.toml",
-        &[],
-        None,
-        None,
-    );
+    let alone = friction_fit(&model, "the rig's URDF, the sensor alone", 1.0);
     let damping = &alone.estimates[identify::JOINT_DAMPING];
     assert!(!damping.applies && damping.fitted == damping.assumed);
     let (with, without) = (
