@@ -478,3 +478,70 @@ fn the_alignment_is_the_least_misfit_of_every_offset() {
         "the alignment {found} s, the least misfit offset by offset {expected} s"
     );
 }
+
+/// A record with the card's encoder log, as a user runs it (issue #25 item 5):
+/// `twin --model RIG compare RECORD --map MAP`, the rig with joint friction and MuJoCo's
+/// record of it with the encoders (`tests/reference/mujoco/foreign_friction_encoders.csv`).
+/// The encoder logs are fitted (their counts read from the log: 0.5 µm and 0.001°), the
+/// damping with them, `fitted.toml` carries both friction scales, and the fitted twin
+/// plays it (`twin scenario --overlay fitted.toml`).
+#[test]
+fn twin_compare_fits_the_encoder_log_and_its_overlay_plays() {
+    let base = std::env::temp_dir().join(format!("twin-compare-encoders-{}", std::process::id()));
+    let (fit, play) = (base.join("fit"), base.join("play"));
+    let urdf = "tests/reference/mujoco/sp100d_friction.urdf";
+    let out = common::twin(&[
+        "--model",
+        urdf,
+        "compare",
+        "tests/reference/mujoco/foreign_friction_encoders.csv",
+        "--scenario",
+        "scenarios/mixed6.toml",
+        "--map",
+        "tests/reference/mujoco/foreign_encoders_map.toml",
+        "--out",
+        fit.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("leg1_prismatic encoder: the fitted twin follows its log to")
+            && stdout.contains("(its count 0.500 µm)")
+            && stdout.contains("leg3_active encoder: the fitted twin follows its log to"),
+        "{stdout}"
+    );
+    let numbers: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fit.join("compare.json")).unwrap()).unwrap();
+    let ident = &numbers["identification"];
+    let count = ident["encoder_counts"]["leg2_prismatic"].as_f64().unwrap();
+    assert!((count - 0.5e-6).abs() < 1e-12, "{count}");
+    assert!(ident["noise"]["leg3_active"]["sigma"].as_f64().unwrap() > 0.0);
+    let damping = &ident["parameters"]["joint_damping_scale"];
+    assert_eq!(damping["identifiable"], true, "{damping}");
+    let fitted = std::fs::read_to_string(fit.join("fitted.toml")).unwrap();
+    assert!(
+        fitted.contains("joint_friction_scale = ") && fitted.contains("joint_damping_scale = "),
+        "{fitted}"
+    );
+    let out = common::twin(&[
+        "--model",
+        urdf,
+        "scenario",
+        "scenarios/mixed6.toml",
+        "--overlay",
+        fit.join("fitted.toml").to_str().unwrap(),
+        "--out",
+        play.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(play.join("imu.csv").exists());
+    std::fs::remove_dir_all(&base).ok();
+}

@@ -273,6 +273,11 @@ fn what_would_run_silently_wrong_is_refused() {
         err.ends_with("simulation.joint_friction_scale = -0.5: expected a finite number ≥ 0"),
         "{err}"
     );
+    let err = refuse_here(format!("{MINIMAL}[simulation]\njoint_damping_scale = -2\n"));
+    assert!(
+        err.ends_with("simulation.joint_damping_scale = -2: expected a finite number ≥ 0"),
+        "{err}"
+    );
     // A rate that divides it is fine.
     let ok = format!("{MINIMAL}{sensor}[sensor.daq]\nsample_rate_hz = 500.0\n");
     assert!(Scenario::parse(&ok, &path).is_ok());
