@@ -329,11 +329,12 @@ const CORNER_GYRO_RMS_RAD_S: f64 = 1.0e-3;
 const WINDOW_S: f64 = 0.020;
 /// Where the twin does not yet meet [`CORNER_ACCEL_RMS_M_S2`], the worst window it
 /// reaches today (m/s²), so that it cannot get worse unseen: on the linear card, ay
-/// 7.8 mm/s² at 0.96 s (98 mm/s² before its corners were integrated), and the
-/// Catmull–Rom's last segment of the 12 s designed test, ay 5.4 mm/s² at its last
-/// point (the shortfall is second order in the step: 1.4 and 1.2 mm/s² at 0.5 ms).
-/// Issue #25 stays open on them.
-const CORNER_ACCEL_SHORTFALL_M_S2: f64 = 8.5e-3;
+/// 4.7 mm/s² at 0.96 s (98 mm/s² before its corners were integrated, 7.8 before the
+/// corner's effort was shaped, `physics::corner_shaping`), and the Catmull–Rom's last
+/// segment of the 12 s designed test, ay 5.4 mm/s² at its last point, which falls on
+/// a step's start there (the shortfall is second order in the step: 1.4 and 1.2 mm/s²
+/// at 0.5 ms). Issue #25 stays open on them.
+const CORNER_ACCEL_SHORTFALL_M_S2: f64 = 5.5e-3;
 
 /// One case of `tests/reference/mujoco/make_cards.py`: the reference's file, the
 /// scenario, and the card and servos the reference played.
@@ -671,7 +672,7 @@ fn the_twins_sensor_record_matches_the_reference_at_every_corner_of_the_card() {
     // corners were integrated (the sensor's hold ramping each jump across its step, the
     // mobility of the start pose), the worst windows were 13 / 27 / 19 mm/s² (the
     // Catmull–Rom's start and the C² spline's end) and 47 / 98 / 88 mm/s² (the linear
-    // card); now 1.0 / 2.2 / 1.5, 0.8 / 0.8 / 1.1 and 1.5 / 7.8 / 3.7 mm/s².
+    // card); now 1.0 / 2.2 / 1.5, 0.8 / 0.8 / 1.1 and 1.3 / 4.7 / 2.5 mm/s².
     let mut report = String::new();
     let mut failures = Vec::new();
     for case in &CARD_CASES {
@@ -700,7 +701,8 @@ fn the_twins_sensor_record_matches_the_reference_at_every_corner_of_the_card() {
 fn the_convergence_check_warns_where_the_engines_error_nears_the_sensors_noise() {
     // Issue #25: `twin scenario --convergence` names the axes whose numerical share is
     // more than a tenth of the sensor's noise per sample. The linear card at the default
-    // step is past it on ay, 0.0035 m/s² as the README states.
+    // step is past it on ay, 0.0027 m/s² as the README states (0.0035 before the
+    // corner's effort was shaped, `physics::corner_shaping`).
     let model = RigModel::load(root().join("models/sp100d.urdf")).unwrap();
     let mut scenario = Scenario::load(root().join("scenarios/mixed6.toml")).unwrap();
     scenario.controller.interpolation = twin::pipeline::card::Interpolation::Linear;
@@ -712,7 +714,7 @@ fn the_convergence_check_warns_where_the_engines_error_nears_the_sensors_noise()
     let study = twin::study::run(&model, &scenario, 10.0, options).unwrap();
     let numerical = study.numerical_rms.expect("asked for");
     assert!(
-        (numerical[1] - 0.0035).abs() <= 0.00005,
+        (numerical[1] - 0.0027).abs() <= 0.00005,
         "ay: {:e}",
         numerical[1]
     );

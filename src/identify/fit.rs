@@ -170,26 +170,16 @@ pub fn identify(
     let (engine, steady) = model_error(problem, &theta, data, &d, &noise, &v, &residual)?;
     let estimates: Vec<Estimate> = (0..COUNT)
         .map(|i| {
-            let p = PARAMETERS[i];
-            let identifiable = !fixed[i];
-            let shown = |x: f64| x * p.per_si;
-            let sigma = full[(i, i)].max(0.0).sqrt() * p.tolerance_si * p.per_si;
-            let sigma_model = shown(engine[i].hypot(steady[i]) * p.tolerance_si);
-            Estimate {
-                key: p.key,
-                unit: p.unit,
-                assumed: shown(assumed[i]),
-                fitted: shown(theta[i]),
-                sigma,
-                sigma_held: cov[(i, i)].max(0.0).sqrt() * p.tolerance_si * p.per_si,
-                tolerance: p.tolerance_si * p.per_si,
-                identifiable,
-                applies: acts[i],
-                engine_shift: shown(engine[i] * p.tolerance_si),
-                transient_shift: shown(steady[i] * p.tolerance_si),
-                sigma_model,
-                sigma_total: sigma.hypot(sigma_model),
-            }
+            let variance = (full[(i, i)], cov[(i, i)]);
+            let values = (assumed[i], theta[i]);
+            estimate(
+                i,
+                values,
+                variance,
+                !fixed[i],
+                acts[i],
+                (engine[i], steady[i]),
+            )
         })
         .collect();
     let (correlation, degenerate) = correlations(&full);
@@ -215,6 +205,39 @@ pub fn identify(
         physics: problem.physics_runs(),
         wall_s: wall.elapsed().as_secs_f64(),
     })
+}
+
+/// Parameter `i`'s estimate in display units, from its assumed and fitted `values`
+/// (SI), its `variance` with every parameter fitted and given the held directions, and
+/// the engine's and the transients' `shares` (tolerance units).
+fn estimate(
+    i: usize,
+    values: (f64, f64),
+    variance: (f64, f64),
+    identifiable: bool,
+    applies: bool,
+    shares: (f64, f64),
+) -> Estimate {
+    let p = PARAMETERS[i];
+    let shown = |x: f64| x * p.per_si;
+    let in_tolerances = |x: f64| shown(x * p.tolerance_si);
+    let sigma = in_tolerances(variance.0.max(0.0).sqrt());
+    let sigma_model = in_tolerances(shares.0.hypot(shares.1));
+    Estimate {
+        key: p.key,
+        unit: p.unit,
+        assumed: shown(values.0),
+        fitted: shown(values.1),
+        sigma,
+        sigma_held: in_tolerances(variance.1.max(0.0).sqrt()),
+        tolerance: in_tolerances(1.0),
+        identifiable,
+        applies,
+        engine_shift: in_tolerances(shares.0),
+        transient_shift: in_tolerances(shares.1),
+        sigma_model,
+        sigma_total: sigma.hypot(sigma_model),
+    }
 }
 
 /// The inverse of `info` over the parameters that act (`acts`): infinite on the

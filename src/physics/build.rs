@@ -109,6 +109,7 @@ impl SimRig {
             mobility_offset: Matrix6::zeros(),
             last_residual: None,
             last_start_velocity: None,
+            shaping: [0.0; 6],
             time_s: 0.0,
         };
         rig.assemble(model, &q, start, &joint_handles, ball_handle);
