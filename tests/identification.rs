@@ -916,6 +916,43 @@ fn with_the_encoder_log_the_fit_finds_the_friction_the_damping_and_the_clock() {
     );
 }
 
+/// The card's encoder log of the frictionless rig (`make_foreign.py --encoders`,
+/// `foreign_mixed6_1khz_encoders.csv`, the mixed test at 1 kHz, fitted at the default
+/// 1 ms step, where the twin follows MuJoCo's encoders to 0.18–0.24 µm against their
+/// counts' 0.14 µm rounding): the clock, the start and the servo gain within
+/// [`WITHIN_SIGMAS`] of `sigma_total`, every other identifiable parameter right or
+/// named, and the model's error showing in χ² against the noise at rest. Measured
+/// 2026-12-25: the servo gain 0.8000297 ± 4.0e-6 (its model's error 2.0e-5: z +7.5 of
+/// σ, +1.5 of `sigma_total`), the interval z −0.3, the start +0.9; χ²/dof at rest 1.28.
+/// χ²/dof against the noise at rest above which the model's error shows: the encoders'
+/// residual at 1 ms is 0.18–0.24 µm against their counts' 0.14 µm.
+const MODEL_ERROR_SHOWS: f64 = 1.1;
+
+#[test]
+fn with_the_encoder_log_of_the_frictionless_rig_the_clock_and_the_servos_are_found() {
+    let (ident, truth, _) = foreign_fit_from(
+        &common::sp100d(),
+        "foreign_mixed6_1khz_encoders.csv",
+        "foreign_mixed6_truth.json",
+        "scenarios/mixed6.toml",
+        &[],
+        None,
+        Some("foreign_encoders_map.toml"),
+    );
+    assert_eq!(ident.encoders.len(), 6);
+    let rig = [
+        identify::INTERVAL,
+        identify::TIME_OFFSET,
+        identify::SERVO_GAIN,
+    ];
+    found("frictionless, with encoders", &ident, &truth, &rig);
+    let at_rest = ident.chi2_per_dof_at_rest.unwrap();
+    assert!(
+        at_rest > 1.1,
+        "χ²/dof at rest {at_rest:.3}: the model's error unseen"
+    );
+}
+
 /// The fit on the record of the rig with friction told half its Coulomb friction on
 /// every actuated joint. Issue #25 item 5: the fit recovers the friction (the scale 2
 /// of what it was told; measured 1.956, σ 0.050, z −0.8) and the clock within
