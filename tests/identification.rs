@@ -948,7 +948,7 @@ fn with_the_encoder_log_of_the_frictionless_rig_the_clock_and_the_servos_are_fou
     found("frictionless, with encoders", &ident, &truth, &rig);
     let at_rest = ident.chi2_per_dof_at_rest.unwrap();
     assert!(
-        at_rest > 1.1,
+        at_rest > MODEL_ERROR_SHOWS,
         "χ²/dof at rest {at_rest:.3}: the model's error unseen"
     );
 }
