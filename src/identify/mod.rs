@@ -17,8 +17,11 @@
 //! **The identification.** What a hardware record determines about the rig (issue #13, step 3): the card's
 //! actual contour interval, the servos' gain, the record's time of the command's start,
 //! the sensor's position and rotation on the plate, and its biases and scale factors,
-//! fitted together by nonlinear least squares (the `levenberg-marquardt` crate, a port
-//! of MINPACK's `lmder`).
+//! on a rig with friction its Coulomb friction and, with the card's encoder log, its
+//! viscous damping, fitted together by nonlinear least squares (the
+//! `levenberg-marquardt` crate, a port of MINPACK's `lmder`). The record's channels are
+//! the sensor's six and each encoder log it has (issue #25 item 5), each whitened by
+//! its own noise; an encoder's is its count's rounding at least.
 //!
 //! **The model.** The physics twin plays the scenario's own set-point table with the
 //! card at the fitted interval and every PD gain times the fitted scale; the noiseless
