@@ -154,9 +154,9 @@ pub fn record_data(
     })
 }
 
-/// The count of a log in whole counts: the smallest step between neighbouring
-/// samples (less than a billionth of the log's largest value is its decimals'
-/// rounding, not a step); None where it never moves.
+/// An encoder log's count: the smallest step between neighbouring samples (less than a
+/// billionth of the log's largest value is its decimals' rounding, not a step); None
+/// where it never moves.
 fn count_of(values: &[f64]) -> Option<f64> {
     let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     values

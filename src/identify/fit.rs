@@ -414,12 +414,7 @@ fn model_error(
     );
     // The record less the finer twin is the residual less this; the residual's own
     // part the final fit has already taken up.
-    let toward_fine: Channels = coarse
-        .iter()
-        .zip(&finer)
-        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x - y).collect())
-        .collect();
-    let engine = step_toward(d, &toward_fine, noise, v, 0..data.times_s.len());
+    let engine = step_toward(d, &less(&coarse, &finer), noise, v, 0..data.times_s.len());
     let duration = problem.scenario.profile.duration_s;
     let first = theta[TIME_OFFSET] + TRANSIENT_S;
     let last = theta[TIME_OFFSET] + duration - TRANSIENT_S;

@@ -546,7 +546,7 @@ pub(super) struct Local {
 }
 
 /// `a` less `b`, channel by channel.
-fn less(a: &Channels, b: &Channels) -> Channels {
+pub(super) fn less(a: &Channels, b: &Channels) -> Channels {
     a.iter()
         .zip(b)
         .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x - y).collect())
