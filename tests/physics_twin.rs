@@ -242,6 +242,40 @@ fn the_same_input_gives_the_same_run() {
     assert_eq!(run(), run());
 }
 
+/// A study settles its runs once and copies the settled rig for each card
+/// (`SimRig::clone`): the copy goes on as the rig itself would, to the last bit, on the
+/// shipped rig and on one with joint friction (rapier's motors, whose impulses the
+/// solver carries from step to step), through the mixed test's corners.
+#[test]
+fn a_settled_rig_copied_goes_on_as_the_rig_would() {
+    use twin::{
+        physics,
+        pipeline::{card::Card, profile, setpoints},
+        scenario::Scenario,
+    };
+    let s = Scenario::load(common::repo_path("scenarios/mixed6.toml")).unwrap();
+    for urdf in [
+        "models/sp100d.urdf",
+        "tests/reference/mujoco/sp100d_friction.urdf",
+    ] {
+        let model = RigModel::load(common::repo_path(urdf)).unwrap();
+        let g = &model.geometry;
+        let t = profile::integrate(&s.profile, &g.home).unwrap();
+        let plan = setpoints::plan(&model, &t, s.controller.contour_interval_s);
+        let card = Card::new(&plan.setpoints, &s.controller);
+        let mut rig = SimRig::new(&model, &g.home, SimOptions::default()).unwrap();
+        rig.settle(&card, physics::SETTLE_S).unwrap();
+        let mut copy = rig.clone();
+        let half_a_second =
+            |rig: &mut SimRig| -> Vec<_> { (0..500).map(|_| rig.follow(&card).unwrap()).collect() };
+        let original = half_a_second(&mut rig);
+        assert!(
+            original == half_a_second(&mut copy),
+            "{urdf}: the copy went its own way"
+        );
+    }
+}
+
 /// What README.md states `twin sim scenarios/mixed6.toml` measures, each as `twin sim`
 /// prints it (its line's label), as the README writes it, and to the precision the
 /// README states: half a unit of its last digit.

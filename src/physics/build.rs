@@ -20,6 +20,50 @@ fn x_to(axis: &Vector3<f64>) -> UnitQuaternion<f64> {
     })
 }
 
+/// A copy of the rig in its state now, to go on from there on another card (a study
+/// settles its runs once, [`SimRig::settle`]): every body, joint and impulse of rapier's
+/// sets copied, and fresh pipelines, which hold only workspace (rapier's
+/// `PhysicsPipeline` docs). The copy steps as the rig would, to the last bit
+/// (`tests/physics_twin.rs`).
+impl Clone for SimRig {
+    fn clone(&self) -> Self {
+        let w = &self.world;
+        Self {
+            world: PhysicsWorld {
+                gravity: w.gravity,
+                integration_parameters: w.integration_parameters,
+                physics_pipeline: PhysicsPipeline::new(),
+                collision_pipeline: CollisionPipeline::new(),
+                islands: w.islands.clone(),
+                broad_phase: w.broad_phase.clone(),
+                narrow_phase: w.narrow_phase.clone(),
+                bodies: w.bodies.clone(),
+                colliders: w.colliders.clone(),
+                impulse_joints: w.impulse_joints.clone(),
+                multibody_joints: w.multibody_joints.clone(),
+                soft_bodies: w.soft_bodies.clone(),
+                ccd_solver: w.ccd_solver.clone(),
+            },
+            multibodies: self.multibodies.clone(),
+            bodies: self.bodies.clone(),
+            plate: self.plate,
+            actuators: self.actuators.clone(),
+            closures: self.closures.clone(),
+            options: self.options,
+            model: self.model.clone(),
+            open_legs: self.open_legs.clone(),
+            home_length_m: self.home_length_m,
+            joint_names: self.joint_names.clone(),
+            mobility: self.mobility,
+            mobility_offset: self.mobility_offset,
+            last_residual: self.last_residual,
+            last_start_velocity: self.last_start_velocity,
+            shaping: self.shaping,
+            time_s: self.time_s,
+        }
+    }
+}
+
 /// Constraint iterations of the steps that measure the rig's mobility: their
 /// closures' solver starts cold, where the running rig's carries its impulses on.
 const PROBE_ITERATIONS: usize = 100;
@@ -66,6 +110,9 @@ impl SimRig {
         world.integration_parameters.dt = options.dt_s;
         world.integration_parameters.num_solver_iterations = options.solver_iterations;
         world.integration_parameters.num_internal_pgs_iterations = options.constraint_iterations;
+        // The rig has no colliders: no continuous collision detection to prepare for
+        // (rapier's `max_ccd_substeps = 0`: its fast-body flags are not computed).
+        world.integration_parameters.max_ccd_substeps = 0;
 
         // Insertion order matters to rapier's results: bodies, the tree's joints in
         // tree order, the tree leg's ball, then the closures.
@@ -151,7 +198,7 @@ impl SimRig {
                 l.joint.apply_displacement(&[value]);
             }
         }
-        self.forward_kinematics();
+        self.forward_kinematics(true);
         // The ball: the rotation that puts the plate at the start attitude.
         let plate_target = Isometry3::from_parts(
             start.position_m.into(),
@@ -177,7 +224,7 @@ impl SimRig {
                 l.joint.apply_displacement(&[delta.x, delta.y, delta.z]);
             }
         }
-        self.forward_kinematics();
+        self.forward_kinematics(true);
     }
 }
 

@@ -296,12 +296,17 @@ pub struct SimRig {
 }
 
 impl SimRig {
-    /// Forward kinematics of every multibody, and their rigid bodies moved to match.
-    fn forward_kinematics(&mut self) {
+    /// Forward kinematics of every multibody (of the open legs only, if the tree leg's
+    /// joints have not moved since rapier's step), and their rigid bodies moved to
+    /// match, their world mass properties (what a force at a point acts about) with
+    /// them: rapier's step leaves those of the last substep's start.
+    fn forward_kinematics(&mut self, tree_moved: bool) {
         let bodies = &mut self.world.bodies;
-        for handle in &self.multibodies {
+        for (leg, handle) in self.multibodies.iter().enumerate() {
             if let Some((mb, _)) = self.world.multibody_joints.get_mut(*handle) {
-                mb.forward_kinematics(bodies, false);
+                if tree_moved || leg != self.model.tree_leg {
+                    mb.forward_kinematics(bodies, false);
+                }
                 mb.update_rigid_bodies(bodies, true);
             }
         }
@@ -897,7 +902,8 @@ impl SimRig {
                 }
             }
         }
-        self.forward_kinematics();
+        // The tree leg carries the plate, where rapier's step left it.
+        self.forward_kinematics(false);
     }
 
     /// Holds `card`'s first point, with the effort that holds it ([`Card::holding`]),

@@ -52,6 +52,39 @@ pub(super) fn physics_motion(
     frames_per_s: f64,
 ) -> Result<Motion, StudyError> {
     let wall = std::time::Instant::now();
+    let rig = settled(model, scenario, trajectory, card)?;
+    let mut motion = motion_from(rig, model, scenario, trajectory, card, steps, frames_per_s)?;
+    motion.wall_s = wall.elapsed().as_secs_f64();
+    Ok(motion)
+}
+
+/// The physics twin of `model` built at the trajectory's start and settled on `card`'s
+/// first point with the effort that holds it ([`SimRig::settle`]).
+fn settled(
+    model: &RigModel,
+    scenario: &Scenario,
+    trajectory: &Trajectory,
+    card: &Card,
+) -> Result<SimRig, StudyError> {
+    let failed = |e: physics::PhysicsError| StudyError::Failed(e.to_string());
+    let mut rig =
+        SimRig::new(model, &trajectory.samples[0].pose, scenario.simulation).map_err(failed)?;
+    rig.settle(card, physics::SETTLE_S).map_err(failed)?;
+    Ok(rig)
+}
+
+/// The plate of `rig`, settled on `card`'s first point, its servos following `card`
+/// for `steps`; its wall time that of the steps and what is read at each.
+fn motion_from(
+    mut rig: SimRig,
+    model: &RigModel,
+    scenario: &Scenario,
+    trajectory: &Trajectory,
+    card: &Card,
+    steps: usize,
+    frames_per_s: f64,
+) -> Result<Motion, StudyError> {
+    let wall = std::time::Instant::now();
     let options = scenario.simulation;
     let frame_every = if frames_per_s > 0.0 {
         ((1.0 / (frames_per_s * options.dt_s)).round() as usize).max(1)
@@ -61,8 +94,6 @@ pub(super) fn physics_motion(
     let mut frames = Vec::new();
     let dt = options.dt_s;
     let failed = |e: physics::PhysicsError| StudyError::Failed(e.to_string());
-    let mut rig = SimRig::new(model, &trajectory.samples[0].pose, options).map_err(failed)?;
-    rig.settle(card, physics::SETTLE_S).map_err(failed)?;
     let rest_joints = rig.joint_positions();
     let mut plate = Vec::with_capacity(steps);
     let mut trace = Vec::with_capacity(steps);
@@ -311,20 +342,69 @@ pub(super) fn plate_motions(
         .iter()
         .any(|k| k.frictionless)
         .then(|| model.without_friction());
+    let rig_of = |kind: MotionKind| match &frictionless {
+        Some(frictionless) if kind.frictionless => frictionless,
+        _ => model,
+    };
+    let cards: Vec<Card> = needed.iter().map(|&k| card_for(k)).collect();
+    // The physics runs start from a rig settled once per rig and first point: the cards
+    // of one rig hold the same first point with the same effort (the plan's, the
+    // commanded clock's and the every-sample table all start at the trajectory's start).
+    let settles = |k: usize| {
+        (
+            needed[k].frictionless,
+            cards[k].setpoint(0.0),
+            cards[k].holding(),
+        )
+    };
+    let mut first_of: Vec<usize> = Vec::new();
+    let from: Vec<Option<usize>> = (0..needed.len())
+        .map(|k| {
+            (!needed[k].perfect_servo).then(|| {
+                let at = first_of.iter().position(|&j| settles(j) == settles(k));
+                at.unwrap_or_else(|| {
+                    first_of.push(k);
+                    first_of.len() - 1
+                })
+            })
+        })
+        .collect();
+    let rigs = first_of
+        .par_iter()
+        .map(|&k| {
+            let wall = std::time::Instant::now();
+            let rig = settled(rig_of(needed[k]), scenario, trajectory, &cards[k])?;
+            Ok((rig, wall.elapsed().as_secs_f64()))
+        })
+        .collect::<Result<Vec<(SimRig, f64)>, StudyError>>()?;
     needed
         .par_iter()
-        .map(|&kind| {
-            let card = card_for(kind);
-            let motion = if kind.perfect_servo {
-                perfect_servo_motion(model, &start, &card, steps, dt)
-            } else {
-                let full = kind == MotionKind::without(&[], false);
-                let frames_per_s = if full { options.frames_per_s } else { 0.0 };
-                let rig = match &frictionless {
-                    Some(frictionless) if kind.frictionless => frictionless,
-                    _ => model,
-                };
-                physics_motion(rig, scenario, trajectory, &card, steps, frames_per_s)
+        .enumerate()
+        .map(|(k, &kind)| {
+            let card = &cards[k];
+            let motion = match from[k] {
+                None => perfect_servo_motion(model, &start, card, steps, dt),
+                Some(r) => {
+                    let full = kind == MotionKind::without(&[], false);
+                    let frames_per_s = if full { options.frames_per_s } else { 0.0 };
+                    let (rig, settle_s) = &rigs[r];
+                    motion_from(
+                        rig.clone(),
+                        rig_of(kind),
+                        scenario,
+                        trajectory,
+                        card,
+                        steps,
+                        frames_per_s,
+                    )
+                    .map(|mut m| {
+                        // The settle's time, once, in the run it was settled for.
+                        if first_of[r] == k {
+                            m.wall_s += settle_s;
+                        }
+                        m
+                    })
+                }
             };
             motion.map(|m| (kind, m))
         })
