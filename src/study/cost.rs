@@ -47,8 +47,10 @@ pub struct Cost {
 /// `duration_s` long.
 pub fn estimate(model: &RigModel, scenario: &Scenario, duration_s: f64, options: Options) -> Cost {
     let dt = scenario.simulation.dt_s;
-    // Each motion first settles on the card's first point.
-    let steps = (duration_s / dt).round().max(1.0) + (crate::physics::SETTLE_S / dt).round();
+    // The motions of one rig start from one settle on the card's first point.
+    let record = (duration_s / dt).round().max(1.0);
+    let settle = (crate::physics::SETTLE_S / dt).round();
+    let steps = record + settle;
     let friction = model.has_friction();
     let variants = if options.budget {
         budget_variants(friction)
@@ -62,14 +64,16 @@ pub fn estimate(model: &RigModel, scenario: &Scenario, duration_s: f64, options:
     kinds.sort_unstable();
     kinds.dedup();
     let physics = kinds.iter().filter(|k| !k.perfect_servo).count().max(1);
+    // The rig itself and, where a variant takes its friction out, the frictionless.
+    let rigs = 1 + usize::from(kinds.iter().any(|k| k.frictionless));
     let refined = if options.convergence {
         CONVERGENCE_REFINEMENT as f64
     } else {
         0.0
     };
-    let physics_steps = steps * (physics as f64 + refined);
+    let physics_steps = record * physics as f64 + settle * rigs as f64 + steps * refined;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let parallel = cores.min(physics).max(1) as f64;
+    let parallel = |n: usize| cores.min(n).max(1) as f64;
     let daq_hz = scenario
         .sensor
         .as_ref()
@@ -78,7 +82,9 @@ pub fn estimate(model: &RigModel, scenario: &Scenario, duration_s: f64, options:
     Cost {
         physics_steps: physics_steps as u64,
         motions: physics + usize::from(options.convergence),
-        wall_s: steps * physics as f64 * WALL_PER_STEP_S / parallel
+        wall_s: (record * physics as f64 / parallel(physics)
+            + settle * rigs as f64 / parallel(rigs))
+            * WALL_PER_STEP_S
             + steps * refined * WALL_PER_STEP_S
             + samples * variants.len() as f64 * WALL_PER_SAMPLE_S,
         memory_bytes: MEMORY_BASE_B

@@ -307,37 +307,6 @@ pub(super) fn plate_motions(
         .collect();
     needed.sort_unstable();
     needed.dedup();
-    let c = &scenario.controller;
-    let fine = needed
-        .iter()
-        .any(|k| k.every_sample)
-        .then(|| setpoints::plan(model, trajectory, scenario.profile.sample_interval_s).setpoints);
-    // A card on time plays a table planned for the commanded interval at that interval.
-    let commanded = (c.retime && needed.iter().any(|k| k.on_time && !k.every_sample))
-        .then(|| setpoints::plan(model, trajectory, c.contour_interval_s).setpoints);
-    let card_for = |kind: MotionKind| {
-        let table = match (&fine, &commanded) {
-            (Some(table), _) if kind.every_sample => table,
-            (_, Some(table)) if kind.on_time => table,
-            _ => &plan.setpoints,
-        };
-        // How much slower than planned the card plays its points.
-        let stretch = if kind.on_time {
-            1.0
-        } else {
-            c.actual_interval_s / c.planning_interval_s()
-        };
-        let mut controller = c.clone();
-        controller.contour_interval_s = table.interval_s;
-        controller.actual_interval_s = table.interval_s * stretch;
-        Card::load(
-            model,
-            trajectory,
-            table,
-            &controller,
-            scenario.simulation.gravity_m_s2,
-        )
-    };
     let frictionless = needed
         .iter()
         .any(|k| k.frictionless)
@@ -346,7 +315,7 @@ pub(super) fn plate_motions(
         Some(frictionless) if kind.frictionless => frictionless,
         _ => model,
     };
-    let cards: Vec<Card> = needed.iter().map(|&k| card_for(k)).collect();
+    let cards = cards_for(model, scenario, trajectory, plan, &needed);
     // The physics runs start from a rig settled once per rig and first point: the cards
     // of one rig hold the same first point with the same effort (the plan's, the
     // commanded clock's and the every-sample table all start at the trajectory's start).
@@ -409,4 +378,48 @@ pub(super) fn plate_motions(
             motion.map(|m| (kind, m))
         })
         .collect()
+}
+
+/// The card each of the `needed` motions plays: the plan's set-points, or one point per
+/// profile sample, or the table planned for the commanded interval, played at the real
+/// or the commanded interval.
+fn cards_for(
+    model: &RigModel,
+    scenario: &Scenario,
+    trajectory: &Trajectory,
+    plan: &Plan,
+    needed: &[MotionKind],
+) -> Vec<Card> {
+    let c = &scenario.controller;
+    let fine = needed
+        .iter()
+        .any(|k| k.every_sample)
+        .then(|| setpoints::plan(model, trajectory, scenario.profile.sample_interval_s).setpoints);
+    // A card on time plays a table planned for the commanded interval at that interval.
+    let commanded = (c.retime && needed.iter().any(|k| k.on_time && !k.every_sample))
+        .then(|| setpoints::plan(model, trajectory, c.contour_interval_s).setpoints);
+    let card_for = |kind: MotionKind| {
+        let table = match (&fine, &commanded) {
+            (Some(table), _) if kind.every_sample => table,
+            (_, Some(table)) if kind.on_time => table,
+            _ => &plan.setpoints,
+        };
+        // How much slower than planned the card plays its points.
+        let stretch = if kind.on_time {
+            1.0
+        } else {
+            c.actual_interval_s / c.planning_interval_s()
+        };
+        let mut controller = c.clone();
+        controller.contour_interval_s = table.interval_s;
+        controller.actual_interval_s = table.interval_s * stretch;
+        Card::load(
+            model,
+            trajectory,
+            table,
+            &controller,
+            scenario.simulation.gravity_m_s2,
+        )
+    };
+    needed.iter().map(|&k| card_for(k)).collect()
 }
