@@ -13,12 +13,13 @@ use super::noise::Channels;
 use super::parameters::*;
 use crate::model::RigModel;
 use crate::physics::PlateMotion;
+use crate::physics::SimRig;
 use crate::pipeline::card::Card;
 use crate::pipeline::profile::{self, Trajectory};
 use crate::pipeline::setpoints::SetpointTable;
 use crate::scenario::Scenario;
 use crate::sensor::imu::{self, ImuSpec, ImuState};
-use crate::study::{Simulated, StudyError, safe_plan, simulated_plate};
+use crate::study::{Simulated, StudyError, safe_plan, settled, simulated_plate};
 
 /// The record as the fit sees it: per channel the samples in physical units at
 /// `times_s` (the record's own time base).
@@ -76,6 +77,10 @@ impl Data {
     }
 }
 
+/// What a settled rig depends on: the physics parameters but the interval, the card's
+/// first point and the effort holding it.
+type SettleKey = (PhysicsKey, [f64; 6], [f64; 6]);
+
 /// The twin as a function of the parameters.
 pub struct Problem<'a> {
     pub(super) model: &'a RigModel,
@@ -95,6 +100,11 @@ pub struct Problem<'a> {
     encoders: Vec<usize>,
     /// Physics runs made, by their parameters.
     pub(super) cache: Mutex<Vec<(PhysicsKey, Motion)>>,
+    /// The rigs settled on the card's first point, by the physics parameters other than
+    /// the card's interval (which moves the card, not where it rests), the point and the
+    /// effort it is held with: a run at another interval starts from a copy
+    /// (`SimRig: Clone`, the copy stepping as the rig would to the last bit).
+    settles: Mutex<Vec<(SettleKey, SimRig)>>,
     /// Physics runs and their wall time (s).
     pub(super) physics: Mutex<(usize, f64)>,
 }
@@ -136,6 +146,7 @@ impl<'a> Problem<'a> {
             base,
             simulate_s,
             cache: Mutex::new(Vec::new()),
+            settles: Mutex::new(Vec::new()),
             physics: Mutex::new((0, 0.0)),
         })
     }
@@ -268,7 +279,9 @@ impl<'a> Problem<'a> {
             &scenario.controller,
             scenario.simulation.gravity_m_s2,
         );
+        let rig = self.settled(&key, &scenario, &card)?;
         let motion = Arc::new(simulated_plate(
+            rig,
             self.model,
             &scenario,
             &self.trajectory,
@@ -284,6 +297,31 @@ impl<'a> Problem<'a> {
         }
         cache.push((key, motion.clone()));
         Ok(motion)
+    }
+
+    /// The rig of the physics parameters `key` settled on `card`'s first point: a copy
+    /// of one settled before where only the interval differed.
+    fn settled(
+        &self,
+        key: &PhysicsKey,
+        scenario: &Scenario,
+        card: &Card,
+    ) -> Result<SimRig, StudyError> {
+        let mut at_rest = *key;
+        at_rest[0] = 0.0;
+        let settle_key = (at_rest, card.setpoint(0.0), card.holding());
+        let known = self.settles.lock().expect("settles");
+        if let Some((_, rig)) = known.iter().find(|(k, _)| *k == settle_key) {
+            return Ok(rig.clone());
+        }
+        drop(known);
+        let rig = settled(self.model, scenario, &self.trajectory, card)?;
+        let mut known = self.settles.lock().expect("settles");
+        if known.len() > 16 {
+            known.remove(0);
+        }
+        known.push((settle_key, rig.clone()));
+        Ok(rig)
     }
 
     /// Physics runs made and their summed wall time (s).

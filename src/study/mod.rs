@@ -46,7 +46,7 @@ mod run;
 pub use analysis::fit_sinusoid;
 pub(crate) use analysis::{compare_signals, rms};
 pub use expectation::{ExpectedSample, expected_record};
-pub(crate) use motion::{Simulated, simulated_plate};
+pub(crate) use motion::{Simulated, settled, simulated_plate};
 pub use play::{Played, expectation, play};
 pub use results::*;
 pub use run::run;

@@ -60,7 +60,7 @@ pub(super) fn physics_motion(
 
 /// The physics twin of `model` built at the trajectory's start and settled on `card`'s
 /// first point with the effort that holds it ([`SimRig::settle`]).
-fn settled(
+pub(crate) fn settled(
     model: &RigModel,
     scenario: &Scenario,
     trajectory: &Trajectory,
@@ -264,10 +264,12 @@ pub(crate) struct Simulated {
     pub(crate) joints: Vec<[f64; 6]>,
 }
 
-/// The physics twin of `scenario`, one step after another of its physics, its servos
-/// following `card` after settling on the first point, for `duration_s` from the
-/// card's start: what the identification re-runs when a parameter moves the plate.
+/// The physics twin of `scenario` from `rig`, settled on `card`'s first point
+/// ([`settled`]), one step after another of its physics, its servos following `card`
+/// for `duration_s` from the card's start: what the identification re-runs when a
+/// parameter moves the plate.
 pub(crate) fn simulated_plate(
+    rig: SimRig,
     model: &RigModel,
     scenario: &Scenario,
     trajectory: &Trajectory,
@@ -275,7 +277,7 @@ pub(crate) fn simulated_plate(
     duration_s: f64,
 ) -> Result<Simulated, StudyError> {
     let steps = (duration_s / scenario.simulation.dt_s).ceil() as usize;
-    let motion = physics_motion(model, scenario, trajectory, card, steps, 0.0)?;
+    let motion = motion_from(rig, model, scenario, trajectory, card, steps, 0.0)?;
     let joints = std::iter::once(motion.rest_joints)
         .chain(motion.trace.iter().map(|s| s.report.position))
         .collect();
