@@ -647,13 +647,14 @@ fn the_budgets_joint_friction_is_what_the_friction_moves_the_reference_by() {
         twin::study::cost::estimate(&shipped, &scenario, scenario.profile.duration_s, options);
     let with_friction =
         twin::study::cost::estimate(&model, &scenario, scenario.profile.duration_s, options);
-    let per_run = (scenario.profile.duration_s / scenario.simulation.dt_s).round()
-        + (physics::SETTLE_S / scenario.simulation.dt_s).round();
+    let per_run = (scenario.profile.duration_s / scenario.simulation.dt_s).round();
+    let settle = (physics::SETTLE_S / scenario.simulation.dt_s).round();
     // Two runs more: the rig frictionless, on the card and on the every-sample card that
-    // servo tracking is measured on (so that the friction is not counted twice).
+    // servo tracking is measured on (so that the friction is not counted twice), both
+    // from one settle of the frictionless rig.
     assert_eq!(
         with_friction.physics_steps,
-        cost.physics_steps + 2 * per_run as u64
+        cost.physics_steps + (2.0 * per_run + settle) as u64
     );
     let study = twin::study::run(&shipped, &scenario, 10.0, options).unwrap();
     assert!(
