@@ -236,7 +236,7 @@ fn each_interpolation_costs_what_the_readme_states() {
             Interpolation::Cubic,
             0.00015..=0.00025,
         ),
-        ("`\"linear\"`", Interpolation::Linear, 0.00075..=0.00115),
+        ("`\"linear\"`", Interpolation::Linear, 0.00075..=0.00125),
     ];
     for (label, interpolation, gyros) in rows {
         let mut scenario = base.clone();
@@ -251,18 +251,15 @@ fn each_interpolation_costs_what_the_readme_states() {
         // or a bound), then the three totals.
         let accel: Vec<f64> = (0..3).map(|c| interp[c]).collect();
         let totals: Vec<f64> = (0..3).map(|c| budget.total[c]).collect();
-        for (k, (m, (v, half))) in accel
+        let wrong: Vec<String> = accel
             .iter()
             .chain(&totals)
             .zip(stated[..3].iter().chain(&stated[stated.len() - 3..]))
             .enumerate()
-        {
-            assert!(
-                (m - v).abs() <= half * (1.0 + 1e-9),
-                "{label} number {}: {m} against the README's {v}",
-                k + 1
-            );
-        }
+            .filter(|(_, (m, (v, half)))| (*m - v).abs() > half * (1.0 + 1e-9))
+            .map(|(k, (m, (v, _)))| format!("number {}: {m} against the README's {v}", k + 1))
+            .collect();
+        assert!(wrong.is_empty(), "{label}: {}", wrong.join("; "));
         for (c, axis) in AXES.iter().enumerate().skip(3) {
             assert!(
                 gyros.contains(&interp[c]),

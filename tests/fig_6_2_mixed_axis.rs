@@ -229,7 +229,7 @@ fn the_budget_is_the_readmes_table() {
         );
         common::assert_as_the_readme_states(axis, &[b.total[c], ranked[0].1, ranked[1].1]);
     }
-    // | wx, wy, wz | 0.039–0.041 rad/s | contour_clock 0.030–0.033 | noise 0.010–0.014 |
+    // | wx, wy, wz | 0.039–0.041 rad/s | contour_clock 0.030–0.033 | noise 0.011–0.014 |
     let range = |v: &dyn Fn(usize) -> f64| {
         let r = (3..6).map(v).map(|x| (x * 1000.0).round() / 1000.0);
         r.clone().fold(f64::INFINITY, f64::min)..=r.fold(0.0, f64::max)
@@ -245,7 +245,7 @@ fn the_budget_is_the_readmes_table() {
         );
     }
     assert_eq!(range(&|c| b.ranked(c)[0].1), 0.030..=0.033);
-    assert_eq!(range(&|c| b.ranked(c)[1].1), 0.010..=0.014);
+    assert_eq!(range(&|c| b.ranked(c)[1].1), 0.011..=0.014);
 }
 
 /// Over three periods the card's 10.12 ms clock puts the motion 0.9 ms behind per

@@ -59,9 +59,9 @@ const STATED_BY_THE_README: [(std::ops::Range<usize>, f64, f64); 5] = [
 /// Half a unit of the README's last digit of a percentage (0.001 %) and of a delay.
 const STATED_HALF_UNIT_PCT: f64 = 0.0005;
 const STATED_HALF_UNIT_MS: f64 = 0.0005;
-/// `fidelity.numerical_rms` on `mixed6` as README.md states it: 0.00039 / 0.00058 /
-/// 0.00055 m/s² (to 0.000005), and 0.00002–0.0001 rad/s on the rates.
-const STATED_NUMERICAL_ACCEL_M_S2: [f64; 3] = [0.00039, 0.00058, 0.00055];
+/// `fidelity.numerical_rms` on `mixed6` as README.md states it: 0.00037 / 0.00053 /
+/// 0.00053 m/s² (to 0.000005), and 0.00002–0.0001 rad/s on the rates.
+const STATED_NUMERICAL_ACCEL_M_S2: [f64; 3] = [0.00037, 0.00053, 0.00053];
 const STATED_NUMERICAL_HALF_UNIT_M_S2: f64 = 0.000005;
 const STATED_NUMERICAL_RATES_RAD_S: std::ops::RangeInclusive<f64> = 0.000015..=0.00015;
 /// The reference's step (s) between rows.
@@ -327,14 +327,6 @@ const CORNER_GYRO_RMS_RAD_S: f64 = 1.0e-3;
 /// The windows the record is judged in (s), from the card's start; the first 50 ms
 /// and the 50 ms about the card's last point are judged apart as well.
 const WINDOW_S: f64 = 0.020;
-/// Where the twin does not yet meet [`CORNER_ACCEL_RMS_M_S2`], the worst window it
-/// reaches today (m/s²), so that it cannot get worse unseen: on the linear card, ay
-/// 4.7 mm/s² at 0.96 s (98 mm/s² before its corners were integrated, 7.8 before the
-/// corner's effort was shaped, `physics::corner_shaping`), and the Catmull–Rom's last
-/// segment of the 12 s designed test, ay 5.4 mm/s² at its last point, which falls on
-/// a step's start there (the shortfall is second order in the step: 1.4 and 1.2 mm/s²
-/// at 0.5 ms). Issue #25 stays open on them.
-const CORNER_ACCEL_SHORTFALL_M_S2: f64 = 5.5e-3;
 
 /// One case of `tests/reference/mujoco/make_cards.py`: the reference's file, the
 /// scenario, and the card and servos the reference played.
@@ -396,10 +388,17 @@ fn twin_sensor_record(case: &CardCase, dt_s: f64) -> (Vec<(f64, [f64; 6])>, f64)
     let every = (ROW_S / dt_s).round() as usize;
     let mut rows = Vec::new();
     for (k, s) in run.samples.iter().enumerate() {
-        let plate = &s.report.plate;
-        let (f, w) = spec.sensed(plate, &gravity);
-        let jump = spec.sensed_jump(plate);
-        let r = twin::sensor::imu::sample_across(&spec, &mut state, &f, &w, jump, dt_s);
+        // A step taken in halves is read at the end of each.
+        let mut r = None;
+        for plate in s.report.within.iter().chain([&s.report.plate]) {
+            let (f, w) = spec.sensed(plate, &gravity);
+            let jump = spec.sensed_jump(plate);
+            let span = (plate.part[1] - plate.part[0]) * dt_s;
+            r = Some(twin::sensor::imu::sample_across(
+                &spec, &mut state, &f, &w, jump, span,
+            ));
+        }
+        let r = r.expect("a step's reading");
         if (k + 1) % every == 0 {
             let (a, g) = (r.accel_m_s2, r.gyro_rad_s);
             rows.push((s.time_s, [a.x, a.y, a.z, g.x, g.y, g.z]));
@@ -469,7 +468,7 @@ const CARD_CASES: [CardCase; 5] = [
     CardCase {
         urdf: "models/sp100d.urdf",
         file: "cards_mixed6_linear_stiff.csv",
-        accel_rms_m_s2: CORNER_ACCEL_SHORTFALL_M_S2,
+        accel_rms_m_s2: CORNER_ACCEL_RMS_M_S2,
         scenario: "scenarios/mixed6.toml",
         interpolation: twin::pipeline::card::Interpolation::Linear,
         actual_interval_s: 10.12e-3,
@@ -487,7 +486,7 @@ const CARD_CASES: [CardCase; 5] = [
     CardCase {
         urdf: "models/sp100d.urdf",
         file: "cards_identify_cubic_stiff.csv",
-        accel_rms_m_s2: CORNER_ACCEL_SHORTFALL_M_S2,
+        accel_rms_m_s2: CORNER_ACCEL_RMS_M_S2,
         scenario: "scenarios/identify_mixed6.toml",
         interpolation: twin::pipeline::card::Interpolation::Cubic,
         actual_interval_s: 10.12e-3,
@@ -512,10 +511,12 @@ const FRICTION_CASE: CardCase = CardCase {
 /// The shortfall on the rig with friction at the default step, still to be closed
 /// (issue #25 item 5): a joint sticks or slips at the end of the twin's step, where
 /// MuJoCo's fall within it, so that the plate's acceleration jumps up to half a step
-/// early or late. Measured 7.3 / 5.4 / 31 mm/s² (az as the card stops at 1.91 s, where
-/// the friction moves the reading by 199 mm/s²; 7.4 / 7.0 / 31 with the joints' damping
-/// backward Euler), against [`CORNER_ACCEL_RMS_M_S2`].
-const FRICTION_ACCEL_SHORTFALL_M_S2: f64 = 3.2e-2;
+/// early or late. Measured 7.3 / 6.7 / 23 mm/s² (az at 1.30 s, a reversal of leg 2's);
+/// 7.3 / 5.4 / 31 before the steps about the card's corners were halved
+/// (`physics::refine`; az as the card stops at 1.91 s, where the friction moves the
+/// reading by 199 mm/s²), and 7.4 / 7.0 / 31 with the joints' damping backward Euler,
+/// against [`CORNER_ACCEL_RMS_M_S2`].
+const FRICTION_ACCEL_SHORTFALL_M_S2: f64 = 2.4e-2;
 
 /// `simulation.joint_friction_scale` (the fitted `joint_friction_scale`) is each
 /// actuated joint's URDF Coulomb friction times it, and nothing else: the rig with
@@ -673,7 +674,11 @@ fn the_twins_sensor_record_matches_the_reference_at_every_corner_of_the_card() {
     // corners were integrated (the sensor's hold ramping each jump across its step, the
     // mobility of the start pose), the worst windows were 13 / 27 / 19 mm/s² (the
     // Catmull–Rom's start and the C² spline's end) and 47 / 98 / 88 mm/s² (the linear
-    // card); now 1.0 / 2.2 / 1.5, 0.8 / 0.8 / 1.1 and 1.3 / 4.7 / 2.5 mm/s².
+    // card). Before the steps about the corners were halved (`physics::refine`) they
+    // were 1.0 / 2.2 / 1.5 (Catmull–Rom), 1.3 / 4.7 / 2.5 (linear) and 2.5 / 5.4 / 3.5
+    // (the designed test's stop); now 0.8 / 1.1 / 1.1, 0.4 / 1.1 / 0.7 and 1.7 / 2.3 /
+    // 2.0 mm/s² (the designed test's worst now mid-test), the C² spline's 0.8 / 0.8 /
+    // 1.1 as before.
     let mut report = String::new();
     let mut failures = Vec::new();
     for case in &CARD_CASES {
@@ -701,23 +706,38 @@ fn the_twins_sensor_record_matches_the_reference_at_every_corner_of_the_card() {
 #[test]
 fn the_convergence_check_warns_where_the_engines_error_nears_the_sensors_noise() {
     // Issue #25: `twin scenario --convergence` names the axes whose numerical share is
-    // more than a tenth of the sensor's noise per sample. The linear card at the default
-    // step is past it on ay, 0.0027 m/s² as the README states (0.0035 before the
-    // corner's effort was shaped, `physics::corner_shaping`).
-    let model = RigModel::load(root().join("models/sp100d.urdf")).unwrap();
-    let mut scenario = Scenario::load(root().join("scenarios/mixed6.toml")).unwrap();
-    scenario.controller.interpolation = twin::pipeline::card::Interpolation::Linear;
+    // more than a tenth of the sensor's noise per sample. The rig with joint friction
+    // at the default step is past it on az, 0.0091 m/s² as the README states (where a
+    // joint sticks or slips within a step). The linear card is not since its corners'
+    // steps are halved (`physics::refine`): ay 0.00055 m/s² as the README states
+    // (0.0027 before, 0.0035 before the corner's effort was shaped).
     let options = twin::study::Options {
         budget: false,
         convergence: true,
         ..Default::default()
     };
+    let model = RigModel::load(root().join("models/sp100d.urdf")).unwrap();
+    let mut scenario = Scenario::load(root().join("scenarios/mixed6.toml")).unwrap();
+    scenario.controller.interpolation = twin::pipeline::card::Interpolation::Linear;
+    let linear = twin::study::run(&model, &scenario, 10.0, options).unwrap();
+    let numerical = linear.numerical_rms.expect("asked for");
+    assert!(
+        (numerical[1] - 0.00055).abs() <= 0.000005,
+        "ay: {numerical:?}"
+    );
+    assert!(
+        linear
+            .numerical_above_noise(scenario.sensor.as_ref().unwrap())
+            .is_empty(),
+        "{numerical:?}"
+    );
+    let model = RigModel::load(root().join(FRICTION_CASE.urdf)).unwrap();
+    let scenario = Scenario::load(root().join("scenarios/mixed6.toml")).unwrap();
     let study = twin::study::run(&model, &scenario, 10.0, options).unwrap();
     let numerical = study.numerical_rms.expect("asked for");
     assert!(
-        (numerical[1] - 0.0027).abs() <= 0.00005,
-        "ay: {:e}",
-        numerical[1]
+        (numerical[2] - 0.0091).abs() <= 0.00005,
+        "az: {numerical:?}"
     );
     let noise = scenario.sensor.as_ref().unwrap().noise_rms();
     // The AR10's noise per sample, N √(π f_c/2), as the README states it: 0.026 m/s²
@@ -743,7 +763,7 @@ fn the_convergence_check_warns_where_the_engines_error_nears_the_sensors_noise()
         );
     }
     assert!(
-        flagged.contains(&1),
+        flagged.contains(&2),
         "{flagged:?}: {numerical:?} against {noise:?}"
     );
 }

@@ -35,7 +35,7 @@ fn acceleration_feedforward_halves_the_plain_servos_tracking_error() {
         t.before_rms_m * 1e6,
         t.after_rms_m * 1e6
     );
-    // What the README states: 146 → 56 µm in 47 runs.
+    // What the README states: 146 → 56 µm in 51 runs.
     assert!(
         (t.before_rms_m * 1e6 - 146.0).abs() <= 0.5,
         "{} m",
@@ -46,7 +46,7 @@ fn acceleration_feedforward_halves_the_plain_servos_tracking_error() {
         "{} m",
         t.after_rms_m
     );
-    assert_eq!(t.runs, 47);
+    assert_eq!(t.runs, 51);
     // The PD gains are left alone without --pd.
     assert_eq!(t.after.prismatic_kp_n_m, t.before.prismatic_kp_n_m);
     assert_eq!(t.after.revolute_kd_nm_s_rad, t.before.revolute_kd_nm_s_rad);
@@ -93,7 +93,7 @@ fn twin_tune_prints_the_gains_to_load() {
 
 /// `twin tune --pd` moves the PD gains too, each within `PD_RANGE` of the scenario's with
 /// the damping ratio at least `DAMPING_KEPT` of it, tracks far better (the README's
-/// 146 → 20 µm in 254 runs), and prints lines that load into the scenario and keep every
+/// 146 → 20 µm in 249 runs), and prints lines that load into the scenario and keep every
 /// actuator within its limits.
 #[test]
 fn twin_tune_pd_moves_the_pd_gains_within_their_range() {
@@ -105,7 +105,7 @@ fn twin_tune_pd_moves_the_pd_gains_within_their_range() {
     );
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(
-        text.starts_with("tuned the servos of scenarios/mixed6.toml on its 1.89 s profile (254 runs of the physics twin,"),
+        text.starts_with("tuned the servos of scenarios/mixed6.toml on its 1.89 s profile (249 runs of the physics twin,"),
         "{text}"
     );
     // The table's rows: key, before, after (rounded).

@@ -115,6 +115,7 @@ fn an_offset_sensor_on_a_spinning_plate_reads_the_centripetal_term() {
         ang_accel_rad_s2: Vector3::zeros(),
         world_from_plate: Isometry3::identity(),
         jump: None,
+        part: [0.0, 1.0],
     };
     let mount = Isometry3::from_parts(Translation3::new(r, 0.0, 0.0), UnitQuaternion::identity());
     let spec = preset(mount);

@@ -392,40 +392,40 @@ impl<'a> Problem<'a> {
             state.settle(&spec, &f, &w, dt);
             rest = reading(imu::sample(&spec, &mut state.clone(), &f, &w, dt));
         }
-        // Each sample at its place among the steps: at or before the card's start the
-        // rest, within a step the pole's own curve from the step's start
-        // ([`imu::reading_within`]; the first step rises from the rest at the card's
-        // start: held at the first step's end it put the moving reading on the
-        // record's last sample at rest and pulled the fitted start 0.46 ms early on an
-        // independent rig's record, and drawn as a line it gave the fit a tenth more
-        // slope there than the reading has), after the last step held.
+        // Each sample at its place among the steps (or their parts, `PlateMotion::part`;
+        // `k` counts the steps): at or before the card's start the rest, within a step
+        // the pole's own curve from its start ([`imu::reading_within`]; held at the first
+        // step's end it pulled the fitted start 0.46 ms early on an independent rig's
+        // record, drawn as a line it gave the fit a tenth more slope), after the last held.
         let at = |t: f64| (t - theta[TIME_OFFSET]) / dt;
         let mut order: Vec<usize> = (0..times_s.len()).collect();
         order.sort_by(|&a, &b| times_s[a].total_cmp(&times_s[b]));
         let mut out: Channels = vec![vec![0.0; times_s.len()]; 6];
-        let mut put = |i: usize, r: &[f64; 6]| {
-            for c in 0..6 {
-                out[c][i] = r[c];
-            }
-        };
-        let (mut next, mut last) = (0, rest);
-        for (k, plate) in motion.iter().enumerate() {
+        let mut put = |i: usize, r: &[f64; 6]| (0..6).for_each(|c| out[c][i] = r[c]);
+        let (mut next, mut last, mut k) = (0, rest, 0);
+        for plate in motion {
             let (f, w) = spec.sensed(plate, &gravity);
             let jump = spec.sensed_jump(plate);
+            let [from, to] = plate.part;
+            let span = (to - from) * dt;
             while let Some(&i) = order.get(next) {
                 let x = at(times_s[i]) - k as f64;
-                if x >= 1.0 {
+                if x >= to {
                     break;
                 }
-                let r = if x <= 0.0 {
+                let r = if x <= from {
                     last
                 } else {
-                    imu::reading_within(&spec, &state, &f, &w, jump, dt, x)
+                    let u = (x - from) / (to - from);
+                    imu::reading_within(&spec, &state, &f, &w, jump, span, u)
                 };
                 put(i, &r);
                 next += 1;
             }
-            last = reading(imu::sample_across(&spec, &mut state, &f, &w, jump, dt));
+            last = reading(imu::sample_across(&spec, &mut state, &f, &w, jump, span));
+            if to == 1.0 {
+                k += 1;
+            }
         }
         for &i in &order[next..] {
             put(i, &last);

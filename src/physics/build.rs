@@ -57,7 +57,8 @@ impl Clone for SimRig {
             mobility: self.mobility,
             mobility_offset: self.mobility_offset,
             last_residual: self.last_residual,
-            last_start_velocity: self.last_start_velocity,
+            last_joint_accel: self.last_joint_accel,
+            length: self.length.clone(),
             shaping: self.shaping,
             time_s: self.time_s,
         }
@@ -155,7 +156,8 @@ impl SimRig {
             mobility: Matrix6::zeros(),
             mobility_offset: Matrix6::zeros(),
             last_residual: None,
-            last_start_velocity: None,
+            last_joint_accel: None,
+            length: super::StepLength::new(options.dt_s),
             shaping: [0.0; 6],
             time_s: 0.0,
         };

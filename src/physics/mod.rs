@@ -29,6 +29,7 @@
 
 mod build;
 mod options;
+mod refine;
 
 use nalgebra::{Isometry3, Matrix6, Vector3, Vector6};
 use rapier3d_f64::glamx::DVec3;
@@ -48,7 +49,7 @@ use crate::units::{pose_to_na, to_na};
 const JUMP_REFRESH: f64 = 1e-6;
 
 /// Physics steps this process has taken, every rig together: what a progress bar
-/// counts.
+/// counts (a step taken in halves about a corner of the card, [`refine`], once).
 static STEPS_TAKEN: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 /// Physics steps this process has taken so far, every rig together.
@@ -157,6 +158,9 @@ pub struct StepReport {
     pub closure_gap_m: [f64; 2],
     /// The plate's motion over this step.
     pub plate: PlateMotion,
+    /// Where the step was taken in two (about a corner of the card, [`refine`]), the
+    /// plate's motion at the end of its first half; `plate` is then the second's.
+    pub within: Option<PlateMotion>,
 }
 
 /// The plate's motion at the end of a step, for reading acceleration at any point.
@@ -176,6 +180,10 @@ pub struct PlateMotion {
     /// Where the plate's acceleration jumped within the step: at a corner of the card,
     /// where the servos' velocity feed-forward steps.
     pub jump: Option<Jump>,
+    /// The part of the physics step this motion ends, as fractions of the step: [0, 1]
+    /// for a whole step; [0, ½] and [½, 1] where the step was taken in two
+    /// ([`StepReport::within`]).
+    pub part: [f64; 2],
 }
 
 /// A jump of the plate's acceleration within a step, from the card's corner there
@@ -253,6 +261,24 @@ enum Drive<'a> {
     Effort(&'a [f64; 6]),
 }
 
+/// The step's length and what changing it needs ([`refine`]).
+#[derive(Clone, Debug)]
+struct StepLength {
+    /// The step being taken (s): the options' `dt_s`, or a part of it.
+    now_s: f64,
+    /// The steps starting from this and before `halved_until_s` are halved (s).
+    halved_from_s: f64,
+    halved_until_s: f64,
+    /// The card's next point not yet looked at for a corner.
+    next_point: usize,
+    /// The multibodies' generalized accelerations (all their degrees of freedom in
+    /// turn) over the last two steps' impulse windows, and the windows' middles (s),
+    /// the older first.
+    windows: [(f64, Vec<f64>); 2],
+    /// The generalized velocities at the step's start.
+    before: Vec<f64>,
+}
+
 /// The simulated rig: the rapier world and the handles into it.
 pub struct SimRig {
     world: PhysicsWorld,
@@ -282,12 +308,14 @@ pub struct SimRig {
     /// The measured mobility less the model's at the start pose.
     mobility_offset: Matrix6<f64>,
     /// The last step's plate acceleration that the actuators' efforts do not explain
-    /// (gravity's and the motion's own), for carrying it to the next step's end, and
-    /// the mean efforts it was taken with.
-    last_residual: Option<(Vector6<f64>, Vector6<f64>)>,
-    /// The actuated joints' velocities at the last step's start, for the rate of
-    /// their acceleration.
-    last_start_velocity: Option<[f64; 6]>,
+    /// (gravity's and the motion's own), for carrying it to the next step's end, the
+    /// mean efforts it was taken with, and its window's middle (s).
+    last_residual: Option<(Vector6<f64>, Vector6<f64>, f64)>,
+    /// The actuated joints' mean accelerations over the last step's impulse, and its
+    /// window's middle (s), for the rate of their acceleration.
+    last_joint_accel: Option<([f64; 6], f64)>,
+    /// The step being taken, halved about the card's corners ([`refine`]).
+    length: StepLength,
     /// The effort the last step lent each actuator at a corner of the card, paid back
     /// this step ([`corner_shaping`]).
     shaping: [f64; 6],
@@ -374,6 +402,7 @@ impl SimRig {
             ang_accel_rad_s2: Vector3::zeros(),
             world_from_plate,
             jump: None,
+            part: [0.0, 1.0],
         }
     }
 
@@ -459,8 +488,33 @@ impl SimRig {
     /// The law at the step's end (the set-point, its left-limit rate and acceleration)
     /// is what the plate's acceleration there is read with
     /// (`SimRig::plate_motion_since`).
+    ///
+    /// About the card's corners the step is taken in two halves ([`refine`]), each
+    /// followed so, and the first's motion reported in [`StepReport::within`].
     pub fn follow(&mut self, card: &Card) -> Result<StepReport, PhysicsError> {
+        STEPS_TAKEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let (t, dt) = (self.time_s, self.options.dt_s);
+        if !self.halves_step(card, JUMP_REFRESH) {
+            self.resize_step(dt);
+            return self.follow_part(card);
+        }
+        self.resize_step(0.5 * dt);
+        let mut first = self.follow_part(card)?;
+        let mut report = self.follow_part(card)?;
+        self.time_s = t + dt;
+        first.plate.part = [0.0, 0.5];
+        report.plate.part = [0.5, 1.0];
+        for c in 0..6 {
+            report.effort_saturated[c] |= first.effort_saturated[c];
+            report.velocity_saturated[c] |= first.velocity_saturated[c];
+        }
+        report.within = Some(first.plate);
+        Ok(report)
+    }
+
+    /// [`SimRig::follow`] over the step of the length being taken.
+    fn follow_part(&mut self, card: &Card) -> Result<StepReport, PhysicsError> {
+        let (t, dt) = (self.time_s, self.length.now_s);
         let h = dt / self.options.solver_iterations as f64;
         let (from, to) = (t - 0.5 * h, t + dt - 0.5 * h);
         let ka: [f64; 6] = std::array::from_fn(|c| self.feedforward_gain(c));
@@ -499,11 +553,14 @@ impl SimRig {
             });
             ((corner.time_s - t) / dt, jump)
         });
-        self.counted(Drive::Servo {
-            step: &step,
-            end: &end,
-            corner,
-        })
+        self.advance(
+            Drive::Servo {
+                step: &step,
+                end: &end,
+                corner,
+            },
+            true,
+        )
     }
 
     /// The acceleration feed-forward gain of actuator `c`.
@@ -525,7 +582,10 @@ impl SimRig {
 
     /// One step as `drive` says, the joints' friction acting if `with_friction`.
     fn advance(&mut self, drive: Drive, with_friction: bool) -> Result<StepReport, PhysicsError> {
-        let dt = self.options.dt_s;
+        let (t, dt) = (self.time_s, self.length.now_s);
+        let h = dt / self.options.solver_iterations as f64;
+        // The middle of the step's impulse window (see [`SimRig::follow`]).
+        let middle = t + 0.5 * (dt - h);
         let before = self.plate_velocity();
         let start: [(f64, f64); 6] = std::array::from_fn(|c| self.encoder(&self.actuators[c]));
         let mut report = StepReport {
@@ -536,13 +596,16 @@ impl SimRig {
             velocity_saturated: [false; 6],
             closure_gap_m: [0.0; 2],
             plate: self.plate_motion(before.1),
+            within: None,
         };
         for (_, rb) in self.world.bodies.iter_mut() {
             rb.reset_forces(false);
             rb.reset_torques(false);
         }
         let (explicit, shaped) = self.set_actuators(&drive, &start, &mut report, with_friction);
+        self.window_opens();
         self.world.step();
+        self.window_closes(middle);
         self.time_s += dt;
         if self.options.project_closures {
             self.project_closures();
@@ -566,12 +629,16 @@ impl SimRig {
         {
             self.refresh_mobility();
         }
-        let (mut mean_force, mut end_force) = self.efforts(&drive, &start, &explicit, &report);
+        let (mut mean_force, mut end_force) =
+            self.efforts(&drive, &start, &explicit, &report, middle);
         // What the shaping lent or took back moved the plate too.
         for (m, s) in mean_force.iter_mut().zip(shaped) {
             *m += s;
         }
-        self.last_start_velocity = Some(start.map(|(_, v)| v));
+        self.last_joint_accel = Some((
+            std::array::from_fn(|c| (report.velocity[c] - start[c].1) / dt),
+            middle,
+        ));
         report.effort = end_force;
         report.closure_gap_m = self.closure_gaps();
         // What moves the plate is the actuators' efforts and the joints' friction.
@@ -581,7 +648,7 @@ impl SimRig {
                 end_force[c] += a.friction_at(report.velocity[c]);
             }
         }
-        report.plate = self.plate_motion_since(before, &mean_force, &end_force);
+        report.plate = self.plate_motion_since(before, &mean_force, &end_force, middle);
         if let Some((at_fraction, jump)) = jump {
             let accel = self.mobility * jump;
             report.plate.jump = Some(Jump {
@@ -606,7 +673,7 @@ impl SimRig {
         report: &mut StepReport,
         with_friction: bool,
     ) -> ([Option<f64>; 6], [f64; 6]) {
-        let dt = self.options.dt_s;
+        let dt = self.length.now_s;
         let h = dt / self.options.solver_iterations as f64;
         // Per actuator: Some(explicit effort) when the law is off this step.
         let mut explicit = [None; 6];
@@ -682,7 +749,7 @@ impl SimRig {
     /// backward Euler, its error was first order in the step, and a fit of the damping
     /// from the card's encoders moved by 11σ at a quarter step.
     fn set_servo(&mut self, a: &Actuator, kp: f64, kd: f64, viscous: f64, rest: f64) {
-        let h = self.options.dt_s / self.options.solver_iterations as f64;
+        let h = self.length.now_s / self.options.solver_iterations as f64;
         let axis = if a.prismatic { 0 } else { 3 };
         let (mb, link) = self
             .world
@@ -733,8 +800,9 @@ impl SimRig {
         start: &[(f64, f64); 6],
         explicit: &[Option<f64>; 6],
         report: &StepReport,
+        middle: f64,
     ) -> ([f64; 6], [f64; 6]) {
-        let dt = self.options.dt_s;
+        let dt = self.length.now_s;
         let h = dt / self.options.solver_iterations as f64;
         let (mut mean, mut end) = ([0.0; 6], [0.0; 6]);
         for (c, a) in self.actuators.iter().enumerate() {
@@ -743,8 +811,8 @@ impl SimRig {
             // and its rate from the last step's.
             let acceleration = (v1 - v0) / dt;
             let jerk = self
-                .last_start_velocity
-                .map_or(0.0, |v| (acceleration - (v0 - v[c]) / dt) / dt);
+                .last_joint_accel
+                .map_or(0.0, |(last, at)| (acceleration - last[c]) / (middle - at));
             let v_end = v1 + 0.5 * h * (acceleration + jerk * (0.5 * dt + 0.25 * h));
             let (kp, kd) = self.gains_of(a);
             let law = |law: &Law, q: f64, v: f64| {
@@ -806,8 +874,9 @@ impl SimRig {
         before: (Vector3<f64>, Vector3<f64>),
         mean: &[f64; 6],
         end: &[f64; 6],
+        middle: f64,
     ) -> PlateMotion {
-        let dt = self.options.dt_s;
+        let dt = self.length.now_s;
         let h = dt / self.options.solver_iterations as f64;
         let after = self.plate_velocity();
         let change = |k: usize| {
@@ -819,12 +888,11 @@ impl SimRig {
         };
         let mean = Vector6::from(*mean);
         let residual = Vector6::from_fn(|k, _| change(k)) - self.mobility * mean;
-        let trend = self
-            .last_residual
-            .map_or(Vector6::zeros(), |(r, _)| residual - r);
-        self.last_residual = Some((residual, mean));
-        let accel =
-            self.mobility * Vector6::from(*end) + residual + (0.5 * dt + 0.5 * h) / dt * trend;
+        let rate = self.last_residual.map_or(Vector6::zeros(), |(r, _, at)| {
+            (residual - r) / (middle - at)
+        });
+        self.last_residual = Some((residual, mean, middle));
+        let accel = self.mobility * Vector6::from(*end) + residual + (0.5 * dt + 0.5 * h) * rate;
         let angular = Vector3::new(accel[3], accel[4], accel[5]);
         PlateMotion {
             com_accel_m_s2: Vector3::new(accel[0], accel[1], accel[2]),
@@ -844,7 +912,7 @@ impl SimRig {
             return;
         };
         let mobility = model + self.mobility_offset;
-        if let Some((residual, mean)) = &mut self.last_residual {
+        if let Some((residual, mean, _)) = &mut self.last_residual {
             *residual += (self.mobility - mobility) * *mean;
         }
         self.mobility = mobility;
@@ -855,7 +923,7 @@ impl SimRig {
     /// leaves moving. The closures' solver starts cold here, so it is given
     /// [`PROBE_ITERATIONS`].
     fn probe_mobility(&mut self) -> Result<Matrix6<f64>, PhysicsError> {
-        let dt = self.options.dt_s;
+        let dt = self.length.now_s;
         let mut mobility = Matrix6::zeros();
         for c in 0..6 {
             let before = self.plate_velocity();
@@ -911,6 +979,7 @@ impl SimRig {
     /// servos, as a test begins.
     pub fn settle(&mut self, card: &Card, duration_s: f64) -> Result<(), PhysicsError> {
         let steps = (duration_s / self.options.dt_s).round() as usize;
+        self.resize_step(self.options.dt_s);
         let law = Law {
             setpoint: card.setpoint(0.0),
             rate: [0.0; 6],
@@ -923,7 +992,7 @@ impl SimRig {
                 corner: None,
             })?;
         }
-        self.time_s = 0.0;
+        self.restart_clock();
         Ok(())
     }
 
@@ -965,7 +1034,8 @@ impl SimRig {
 /// over the step and taken back over the next, both steps end where the law takes the
 /// joint, and the velocity after the next is unchanged, whatever the mass. On the linear
 /// card (a corner every point) the worst 20 ms of ay against MuJoCo fell from 7.8 to
-/// 4.7 mm/s²; its numerical share at the default step from 3.5 to 2.7 mm/s².
+/// 4.7 mm/s²; its numerical share at the default step from 3.5 to 2.7 mm/s² (before
+/// the steps about the corners were halved, [`refine`]).
 fn corner_shaping(fraction: f64, jump: f64) -> f64 {
     jump * fraction.min(1.0 - fraction).powi(2) / 2.0
 }

@@ -15,7 +15,8 @@ pub(super) struct DaqClock {
     pub(super) phase: usize,
 }
 
-/// Reads `motion` with `spec` as the DAQ records it: every `every`-th step. With
+/// Reads `motion` (each step's, or each part's where a step was taken in parts) with
+/// `spec` as the DAQ records it: every `every`-th step's end. With
 /// `static_gravity` the sensor reads that fixed specific force of gravity (sensor axes)
 /// instead of projecting g through the plate's attitude.
 pub(super) fn record(
@@ -42,11 +43,19 @@ pub(super) fn record(
         let (f, w) = sensed(&first.at_rest());
         state.settle(spec, &f, &w, dt);
     }
-    for (k, plate) in motion.iter().enumerate() {
+    // A motion ends a part of its step (a step taken in halves, `PlateMotion::part`);
+    // the DAQ reads at the steps' ends.
+    let mut k = 0;
+    for plate in motion {
         let (f, w) = sensed(plate);
-        let sample = imu::sample_across(spec, &mut state, &f, &w, spec.sensed_jump(plate), dt);
-        if k % every == phase {
-            out.push(sample);
+        let [from, to] = plate.part;
+        let jump = spec.sensed_jump(plate);
+        let sample = imu::sample_across(spec, &mut state, &f, &w, jump, (to - from) * dt);
+        if to == 1.0 {
+            if k % every == phase {
+                out.push(sample);
+            }
+            k += 1;
         }
     }
     out

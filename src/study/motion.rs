@@ -110,6 +110,8 @@ fn motion_from(
         let (commanded, _, _) = command_at(trajectory, rig.time_s.min(scenario.profile.duration_s));
         track_sq += (report.plate.world_from_plate.translation.vector - commanded.position_m)
             .norm_squared();
+        // A step taken in halves is read at the end of each.
+        plate.extend(report.within);
         plate.push(report.plate);
         if k % frame_every == 0 {
             frames.push(Frame {
@@ -189,6 +191,7 @@ pub(super) fn perfect_servo_motion(
                     ang_accel_rad_s2: Vector3::zeros(),
                     world_from_plate: poses[last],
                     jump: None,
+                    part: [0.0, 1.0],
                 };
             }
             let c = i.min(last - 1);
@@ -200,6 +203,7 @@ pub(super) fn perfect_servo_motion(
                 ang_accel_rad_s2: (omega(a + 1) - omega(a - 1)) / (2.0 * dt),
                 world_from_plate: poses[i],
                 jump: None,
+                part: [0.0, 1.0],
             }
         })
         .collect();
@@ -257,7 +261,8 @@ impl MotionKind {
 
 /// The physics twin's plate and actuated joints, one per step.
 pub(crate) struct Simulated {
-    /// The plate at the end of each step.
+    /// The plate at the end of each step, and of each half of a step taken in halves
+    /// (`PlateMotion::part`).
     pub(crate) plate: Vec<PlateMotion>,
     /// The actuated joints (changes from home, m and rad): at rest before the card's
     /// start, then at the end of each step.

@@ -68,11 +68,18 @@ pub fn assert_as_the_readme_states(label: &str, measured: &[f64]) {
         measured.len(),
         "README row `{label}`: {stated:?} against {measured:?}"
     );
-    for (k, (&(value, half_unit), &m)) in stated.iter().zip(measured).enumerate() {
-        assert!(
-            (m - value).abs() <= half_unit * (1.0 + 1e-9),
-            "README row `{label}`, number {}: it states {value}, the twin measures {m}",
-            k + 1
-        );
-    }
+    let wrong: Vec<String> = stated
+        .iter()
+        .zip(measured)
+        .enumerate()
+        .filter(|(_, ((value, half_unit), m))| (*m - value).abs() > half_unit * (1.0 + 1e-9))
+        .map(|(k, ((value, _), m))| {
+            format!("number {}: it states {value}, the twin measures {m}", k + 1)
+        })
+        .collect();
+    assert!(
+        wrong.is_empty(),
+        "README row `{label}`: {}",
+        wrong.join("; ")
+    );
 }
