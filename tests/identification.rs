@@ -534,15 +534,15 @@ fn foreign_fit_from(
     (identify::identify(&problem, &data, &from).unwrap(), t, c)
 }
 
-/// Each identifiable parameter of `ident` against the rig's `truth`: the report, and
-/// those beyond [`WITHIN_SIGMAS`] of the σ with the model's error
-/// ([`sigma_with_walk`]) that `model_error` does not name.
+/// Each identifiable parameter of `ident` against the rig's `truth`: the report, those
+/// beyond [`WITHIN_SIGMAS`] of the σ with the model's error ([`sigma_with_walk`]) that
+/// `model_error` does not name, and those beyond it named or not.
 fn right_or_named(
     ident: &Identification,
     truth: &serde_json::Value,
-) -> (String, Vec<&'static str>) {
+) -> (String, Vec<&'static str>, Vec<&'static str>) {
     let mut report = String::new();
-    let mut failures = Vec::new();
+    let (mut failures, mut beyond) = (Vec::new(), Vec::new());
     for (i, e) in ident.estimates.iter().enumerate() {
         if !e.identifiable {
             continue;
@@ -559,8 +559,11 @@ fn right_or_named(
             e.transient_shift / e.sigma,
             if named { " named" } else { "" }
         );
-        if z.abs() > WITHIN_SIGMAS && !named {
-            failures.push(e.key);
+        if z.abs() > WITHIN_SIGMAS {
+            beyond.push(e.key);
+            if !named {
+                failures.push(e.key);
+            }
         }
     }
     report += &format!(
@@ -569,7 +572,7 @@ fn right_or_named(
         ident.chi2_per_dof_at_rest.unwrap_or(f64::NAN),
         ident.rms_after.iter().map(|r| r * r).sum::<f64>().sqrt()
     );
-    (report, failures)
+    (report, failures, beyond)
 }
 
 /// How near the truth's clock the search before the fit must start it on the linear
@@ -585,14 +588,16 @@ const SEARCH_FINDS_MS: f64 = 0.005;
 /// start z ≈ −100, the servo gain ×0.48 (this test plays that start too, and holds it
 /// there, so that the search is what it shows to matter). The search over the clock
 /// and the start before the fit (`identify::search`) starts it within SEARCH_FINDS_MS
-/// of the truth's clock, and every identifiable parameter then is right or named in
-/// `model_error` (the linear card's own engine error at its corners, item 1's
-/// shortfall, and its transients name the interval and the start). The C² spline's record (`--case c2`, `foreign_c2.csv`) and the stiff rig's
-/// at 500 Hz (`--case stiff500`: servos × 1.1, the Catmull–Rom card) are fitted from the
-/// search too, and so is the 12 s designed test's (`--case designed`, from
-/// `scenarios/identify_mixed6.toml`), every identifiable parameter right or named
-/// (measured 2026-12-22: within 2.0σ, 1.8σ and 2.2σ; before the search, the stiff rig's
-/// servo gain had ended at z = +8.1, measured 2026-12-18); the mixed test's own record is
+/// of the truth's clock, and every identifiable parameter then is within WITHIN_SIGMAS
+/// of the truth, named in `model_error` or not. The C² spline's record (`--case c2`,
+/// `foreign_c2.csv`) and the stiff rig's at 500 Hz (`--case stiff500`: servos × 1.1,
+/// the Catmull–Rom card) are fitted from the search too, and so is the 12 s designed
+/// test's (`--case designed`, from `scenarios/identify_mixed6.toml`). Measured
+/// 2026-12-25, the largest |z| of each: 2.95 (the linear card's interval; its start
+/// +2.79), 1.40, 1.19 and 0.78. Before the steps about the card's corners were halved
+/// (`physics::refine`) the linear card's interval was at z −9.7 and its start +28.5,
+/// only named by their transients; before the search, the stiff rig's servo gain had
+/// ended at z = +8.1 (2026-12-18). The mixed test's own record is
 /// [`on_a_record_the_twin_did_not_write_every_parameter_is_right_or_named`]'s.
 #[test]
 fn on_the_independent_rigs_other_cards_and_servos_the_search_finds_the_clock() {
@@ -634,9 +639,9 @@ fn on_the_independent_rigs_other_cards_and_servos_the_search_finds_the_clock() {
             None,
             None,
         );
-        let (report, failures) = right_or_named(&ident, &truth);
+        let (report, _, beyond) = right_or_named(&ident, &truth);
         eprintln!("{record}: {}\n{report}", c.search.sentence());
-        assert!(failures.is_empty(), "{record}: {failures:?}\n{report}");
+        assert!(beyond.is_empty(), "{record}: {beyond:?}\n{report}");
         if overlay == "linear_card.toml" {
             let found_ms = c.search.best().interval_s * 1e3;
             assert!(
@@ -785,7 +790,7 @@ fn friction_fit(model: &RigModel, label: &str, friction_scale: f64) -> Identific
 /// each of `rig` that acts identifiable and the `truth` within [`WITHIN_SIGMAS`] of
 /// its σ with the model's error (`sigma_total`).
 fn found(label: &str, ident: &Identification, truth: &serde_json::Value, rig: &[usize]) {
-    let (report, failures) = right_or_named(ident, truth);
+    let (report, failures, _) = right_or_named(ident, truth);
     eprintln!("{label}:\n{report}");
     assert!(failures.is_empty(), "{label}: {failures:?}\n{report}");
     for e in rig
@@ -974,7 +979,7 @@ fn told_half_the_friction_the_fit_finds_the_rigs_and_the_clock() {
 #[test]
 fn on_a_record_the_twin_did_not_write_every_parameter_is_right_or_named() {
     let (ident, t) = foreign_fit("foreign_mixed6_1khz.csv", "foreign_mixed6_truth.json");
-    let (report, failures) = right_or_named(&ident, &t);
+    let (report, failures, _) = right_or_named(&ident, &t);
     eprintln!("{report}");
     assert!(failures.is_empty(), "{failures:?}\n{report}");
     // The sensor's own parameters the record determines are right.
