@@ -110,13 +110,14 @@ fn the_estimate_counts_every_physics_step_the_study_takes() {
     let study = twin::study::run(&model, &scenario, 10.0, options).unwrap();
     let steps = twin::physics::steps_taken() - before;
     // Every physics step counted is one the estimate foresaw (the perfect-servo
-    // variants take none): three motions, which start from one settle of the rig.
-    assert_eq!(steps, cost.physics_steps, "{cost}");
+    // variants take none): three motions, which start from one settle of the rig. The
+    // estimate counts the settle in full; it ends where the rig is at rest, before.
     let settle = (twin::physics::SETTLE_S / scenario.simulation.dt_s).round() as u64;
-    assert_eq!(
-        (study.physics_steps as u64 - settle) * 3 + settle,
-        cost.physics_steps
-    );
+    let record = study.record_steps as u64;
+    assert_eq!(cost.physics_steps, 3 * record + settle, "{cost}");
+    let settled = steps - 3 * record;
+    assert!(settled > 0 && settled < settle, "{settled} of {settle}");
+    assert_eq!(study.physics_steps as u64, record + settled);
     // The README's estimates of the mixed test stretched to 189 s and 1890 s: 17 s and
     // 663 MB, 3 min and 6.4 GB (their measured runs, 15 s and 643 MB, 178 s and 6.3 GB,
     // were measured once with /usr/bin/time). The wall time is this machine's cores'.

@@ -59,6 +59,7 @@ impl Clone for SimRig {
             last_residual: self.last_residual,
             last_joint_accel: self.last_joint_accel,
             length: self.length.clone(),
+            settle_steps: self.settle_steps,
             shaping: self.shaping,
             time_s: self.time_s,
         }
@@ -158,6 +159,7 @@ impl SimRig {
             last_residual: None,
             last_joint_accel: None,
             length: super::StepLength::new(options.dt_s),
+            settle_steps: 0,
             shaping: [0.0; 6],
             time_s: 0.0,
         };

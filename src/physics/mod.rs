@@ -316,6 +316,8 @@ pub struct SimRig {
     last_joint_accel: Option<([f64; 6], f64)>,
     /// The step being taken, halved about the card's corners ([`refine`]).
     length: StepLength,
+    /// The steps the last settle took ([`SimRig::settle`]).
+    settle_steps: usize,
     /// The effort the last step lent each actuator at a corner of the card, paid back
     /// this step ([`corner_shaping`]).
     shaping: [f64; 6],
@@ -975,8 +977,9 @@ impl SimRig {
     }
 
     /// Holds `card`'s first point, with the effort that holds it ([`Card::holding`]),
-    /// for `duration_s`, then restarts the clock at zero: the rig at rest on its
-    /// servos, as a test begins.
+    /// for `duration_s` or until the rig is at rest ([`SimRig::at_rest`]), whichever
+    /// is first, then restarts the clock at zero: the rig at rest on its servos, as a
+    /// test begins.
     pub fn settle(&mut self, card: &Card, duration_s: f64) -> Result<(), PhysicsError> {
         let steps = (duration_s / self.options.dt_s).round() as usize;
         self.resize_step(self.options.dt_s);
@@ -985,15 +988,25 @@ impl SimRig {
             rate: [0.0; 6],
             feedforward: card.holding(),
         };
-        for _ in 0..steps {
+        self.settle_steps = 0;
+        while self.settle_steps < steps {
             self.counted(Drive::Servo {
                 step: &law,
                 end: &law,
                 corner: None,
             })?;
+            self.settle_steps += 1;
+            if self.at_rest() {
+                break;
+            }
         }
         self.restart_clock();
         Ok(())
+    }
+
+    /// The steps the last [`SimRig::settle`] took.
+    pub fn settle_steps(&self) -> usize {
+        self.settle_steps
     }
 
     fn gains_of(&self, a: &Actuator) -> (f64, f64) {
@@ -1084,9 +1097,10 @@ impl SimRun {
     }
 }
 
-/// How long the rig holds the card's first point before a run, so that the servos
-/// have taken up the rig's weight (s): a test starts from rest, not from unloaded
-/// servos catching a falling plate.
+/// How long at most the rig holds the card's first point before a run, so that the
+/// servos have taken up the rig's weight (s): a test starts from rest, not from
+/// unloaded servos catching a falling plate. The settle ends sooner where the rig is
+/// at rest ([`SimRig::settle`]).
 pub const SETTLE_S: f64 = 0.5;
 
 /// Runs `rig` for `duration_s`, its servos following `card`, after settling it on the

@@ -33,7 +33,8 @@ pub const LONG_RUN_S: f64 = 5.0;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cost {
     /// Physics steps of every motion together: what [`crate::physics::steps_taken`]
-    /// counts to.
+    /// counts to, or fewer by the settle's (each settle counted in full, where it ends
+    /// as soon as the rig is at rest, `SimRig::settle`).
     pub physics_steps: u64,
     /// Physics motions run (the full run, the budget's variants, the convergence run).
     pub motions: usize,

@@ -92,9 +92,9 @@ fn motion_from(
         usize::MAX
     };
     let mut frames = Vec::new();
-    let dt = options.dt_s;
     let failed = |e: physics::PhysicsError| StudyError::Failed(e.to_string());
     let rest_joints = rig.joint_positions();
+    let settle_steps = rig.settle_steps();
     let mut plate = Vec::with_capacity(steps);
     let mut trace = Vec::with_capacity(steps);
     let (mut gap, mut track_sq) = (0.0f64, 0.0);
@@ -132,7 +132,7 @@ fn motion_from(
         frames,
         loop_closure_max_m: gap,
         tracking_sq_m2: track_sq,
-        physics_steps: steps + (physics::SETTLE_S / dt).round() as usize,
+        physics_steps: steps + settle_steps,
         wall_s: wall.elapsed().as_secs_f64(),
         steps_wall_s,
     })
