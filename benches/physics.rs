@@ -27,14 +27,15 @@ fn physics_benches(c: &mut Criterion) {
     let plan = setpoints::plan(&model, &trajectory, scenario.controller.contour_interval_s);
     let card = Card::new(&plan.setpoints, &scenario.controller);
     let start = trajectory.samples[0].pose;
-    let mut rig = SimRig::new(&model, &start, SimOptions::default()).expect("assembles");
-    rig.settle(&card, physics::SETTLE_S).expect("settles");
+    let mut settled = SimRig::new(&model, &start, SimOptions::default()).expect("assembles");
+    settled.settle(&card, physics::SETTLE_S).expect("settles");
+    let mut rig = settled.clone();
     c.bench_function("physics_step_1ms_mixed6", |b| {
         b.iter(|| {
-            // The test again from its start each time the card ends: it starts and
-            // ends at rest at home.
+            // The test again from the settled rig each time the card ends, its steps
+            // about the card's corners halved as a run has them.
             if rig.time_s >= card.duration_s() {
-                rig.time_s = 0.0;
+                rig = settled.clone();
             }
             rig.follow(black_box(&card)).expect("finite")
         })
