@@ -39,13 +39,14 @@ pub use options::{SimOptions, SimulationToml};
 
 use crate::model::kinematics::{self, Pose as PlatePose};
 use crate::model::{JointDynamics, RigModel};
-use crate::pipeline::card::Card;
+use crate::pipeline::card::{Card, Corner};
 use crate::pipeline::feedforward;
 use crate::units::{pose_to_na, to_na};
 
 /// The effort jump at a card's corner, as a fraction of the actuator's limit, past
-/// which the mobility is refreshed there: the Catmull–Rom's and the C² spline's inner
-/// points, whose rate is continuous, jump by their differences' error alone.
+/// which the corner is one (the mobility refreshed there, the steps about it halved,
+/// [`refine`]): the Catmull–Rom's and the C² spline's inner points, whose rate is
+/// continuous, jump by their differences' error alone.
 const JUMP_REFRESH: f64 = 1e-6;
 
 /// Physics steps this process has taken, every rig together: what a progress bar
@@ -496,7 +497,7 @@ impl SimRig {
     pub fn follow(&mut self, card: &Card) -> Result<StepReport, PhysicsError> {
         STEPS_TAKEN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let (t, dt) = (self.time_s, self.options.dt_s);
-        if !self.halves_step(card, JUMP_REFRESH) {
+        if !self.halves_step(card) {
             self.resize_step(dt);
             return self.follow_part(card);
         }
@@ -548,13 +549,9 @@ impl SimRig {
         };
         // The card's corner within the step: the law's effort jumps there by Kd Δq̇_sp
         // and Ka Δq̈_sp (the set-point and the loaded efforts are continuous).
-        let corner = card.corner_in(t, t + dt).map(|corner| {
-            let jump = std::array::from_fn(|c| {
-                let (_, kd) = self.gains_of(&self.actuators[c]);
-                kd * corner.rate[c] + ka[c] * corner.acceleration[c]
-            });
-            ((corner.time_s - t) / dt, jump)
-        });
+        let corner = card
+            .corner_in(t, t + dt)
+            .map(|corner| ((corner.time_s - t) / dt, self.effort_jump(&corner)));
         self.advance(
             Drive::Servo {
                 step: &step,
@@ -563,6 +560,20 @@ impl SimRig {
             },
             true,
         )
+    }
+
+    /// The law's effort jump at the card's `corner`: Kd Δq̇_sp + Ka Δq̈_sp per actuator
+    /// (the set-point and the loaded efforts are continuous).
+    fn effort_jump(&self, corner: &Corner) -> [f64; 6] {
+        std::array::from_fn(|c| {
+            let (_, kd) = self.gains_of(&self.actuators[c]);
+            kd * corner.rate[c] + self.feedforward_gain(c) * corner.acceleration[c]
+        })
+    }
+
+    /// Whether some actuator's `effort` jump passes [`JUMP_REFRESH`] of its limit.
+    fn jumps(&self, effort: &[f64; 6]) -> bool {
+        (0..6).any(|c| effort[c].abs() > JUMP_REFRESH * self.actuators[c].effort)
     }
 
     /// The acceleration feed-forward gain of actuator `c`.
@@ -627,7 +638,7 @@ impl SimRig {
             _ => None,
         };
         if let Some((_, effort)) = jump
-            && (0..6).any(|c| effort[c].abs() > JUMP_REFRESH * self.actuators[c].effort)
+            && self.jumps(&effort.into())
         {
             self.refresh_mobility();
         }

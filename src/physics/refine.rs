@@ -44,9 +44,9 @@ impl StepLength {
 impl SimRig {
     /// Whether the step from the rig's time follows `card` in two halves: if it starts
     /// within one card interval on either side of a corner of the card where an effort
-    /// jumps (by more than `jump_floor` times its limit). Only with one substep a step
+    /// jumps ([`SimRig::jumps`]). Only with one substep a step
     /// (rapier's substeps hold the law over the step).
-    pub(super) fn halves_step(&mut self, card: &Card, jump_floor: f64) -> bool {
+    pub(super) fn halves_step(&mut self, card: &Card) -> bool {
         if self.options.solver_iterations != 1 {
             return false;
         }
@@ -61,13 +61,7 @@ impl SimRig {
             let Some(corner) = card.corner_in(at - QUERY_S, at + QUERY_S) else {
                 continue;
             };
-            let jumps = (0..6).any(|c| {
-                let (_, kd) = self.gains_of(&self.actuators[c]);
-                let ka = self.feedforward_gain(c);
-                let jump = kd * corner.rate[c] + ka * corner.acceleration[c];
-                jump.abs() > jump_floor * self.actuators[c].effort
-            });
-            if jumps {
+            if self.jumps(&self.effort_jump(&corner)) {
                 self.length.halved_from_s = self.length.halved_from_s.min(at - interval);
                 self.length.halved_until_s = at + interval;
             }
